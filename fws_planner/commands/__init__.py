@@ -1,0 +1,1 @@
+"""Sub-commands of the ``fws`` CLI: one module each, with ``add_parser`` and ``run``."""

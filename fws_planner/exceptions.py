@@ -1,0 +1,50 @@
+"""Exceptions raised by fws_planner.
+
+Every error a user can cause is a :class:`FwsError`; its message says what was wrong,
+which value, and why. The CLI turns one into a single line on stderr and exit status 2;
+the node turns one into a log line, a ``~/status`` message and an empty answer.
+"""
+
+from __future__ import annotations
+
+
+class FwsError(Exception):
+    """Base class of every error fws_planner raises on purpose."""
+
+
+class ParameterError(FwsError, ValueError):
+    """A robot or method parameter is physically meaningless or unknown.
+
+    Attributes
+    ----------
+    key:
+        The parameter's name, as the user spelled it.
+    value:
+        The offending value.
+    reason:
+        Why the value is refused.
+    """
+
+    def __init__(self, key: str, value: object, reason: str) -> None:
+        self.key = key
+        self.value = value
+        self.reason = reason
+        super().__init__(f"parameter {key}={value!r} refused: {reason}")
+
+
+class InputError(FwsError, ValueError):
+    """An input (a start, goal, stance or message) cannot be used as given."""
+
+
+class PlanningError(FwsError):
+    """No plan can be given; the message says which constraint or why.
+
+    Attributes
+    ----------
+    reason:
+        A short machine-friendly reason, e.g. ``"goal_infeasible"`` or ``"no_connection"``.
+    """
+
+    def __init__(self, message: str, reason: str = "planning_failed") -> None:
+        self.reason = reason
+        super().__init__(message)
