@@ -94,6 +94,7 @@ def plot_body_space(fw, ax=None, elbow: str = "down", resolution: float | None =
     p = fw.model.params
     res = resolution or (p.a + p.b) / 150
     bm = body_map(fw, resolution=res, elbow=elbow, y_offset=y_offset)
+    ax.set_facecolor(COLOURS[0])  # beyond the raster: out of reach as well
     ax.imshow(bm.category, origin="lower", extent=bm.extent, cmap=CMAP, vmin=-0.5, vmax=3.5,
               interpolation="nearest")
     draw_walls(ax, fw.model, bm.extent[2], bm.extent[3])
