@@ -13,7 +13,7 @@ Example
 -------
 >>> import numpy as np
 >>> m = BallModel(dim=3)
->>> float(m.rows(np.zeros(3))[1][0])
+>>> round(float(m.rows(np.zeros(3))[1][0]), 12)
 0.36
 """
 

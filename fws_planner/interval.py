@@ -16,7 +16,7 @@ Example
 >>> x.sq().lo, x.sq().hi
 (array([0.]), array([4.]))
 >>> c = cos(Interval(np.array([-0.5]), np.array([0.5])))
->>> float(c.hi)
+>>> float(c.hi[0])
 1.0
 """
 
