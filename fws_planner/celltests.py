@@ -92,6 +92,11 @@ def force_test(model, lo: np.ndarray, hi: np.ndarray, split: int = 1) -> np.ndar
     straddle = valid & ~pos & ~neg & ~zero
 
     ratio = R / G  # meaningful on pos and neg rows
+    if hasattr(model, "ratio_box"):  # tighter mean-value enclosure where the model has one
+        mv = model.ratio_box(lo, hi)
+        lo_r = np.where(np.isnan(mv.lo), ratio.lo, np.maximum(ratio.lo, mv.lo))
+        hi_r = np.where(np.isnan(mv.hi), ratio.hi, np.minimum(ratio.hi, mv.hi))
+        ratio = Interval(lo_r, hi_r)
     inf = np.inf
     # --- proving feasibility: an interval of lam common to every q in the box
     up_inf = np.where(pos, ratio.lo, inf)

@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fws_planner import dual, statics
 from fws_planner import interval as iv
 from fws_planner import kinematics as kin
-from fws_planner import statics
 from fws_planner.exceptions import ParameterError
 from fws_planner.params import ClimberParams
 from fws_planner.robot import FEASIBLE, INFEASIBLE, MIXED
@@ -175,6 +175,32 @@ class PlanarClimber:
             return iv.Interval(np.stack(los, axis=-1), np.stack(his, axis=-1))
 
         return stack(G), stack(R)
+
+    def ratio_box(self, lo: np.ndarray, hi: np.ndarray) -> iv.Interval:
+        """Mean-value enclosures of every row's bound R/G over boxes (M, n): (M, K).
+
+        R/G at the box centre plus the interval gradient of R/G over the box times the
+        half-widths (forward-mode derivatives, :mod:`fws_planner.dual`). Valid where G keeps
+        its sign over the box; elsewhere the gradient enclosure is unbounded and so is the
+        result. The force test intersects it with the plain enclosure of R / G.
+        """
+        c = 0.5 * (lo + hi)
+        w = 0.5 * (hi - lo)
+        Gc, Rc = self.rows(c)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            centre = Rc / Gc
+            q = dual.seed([iv.Interval(lo[:, 0], hi[:, 0]), iv.Interval(lo[:, 1], hi[:, 1])])
+            G, R = self._rows(*self.points(tuple(q)))
+            los, his = [], []
+            for k, (g, r) in enumerate(zip(G, R)):
+                ratio = r / g
+                if isinstance(ratio, dual.Dual):
+                    enc = dual.mean_value(centre[:, k], ratio, w)
+                else:  # a constant row
+                    enc = iv.Interval(centre[:, k], centre[:, k])
+                los.append(enc.lo)
+                his.append(enc.hi)
+        return iv.Interval(np.stack(los, -1), np.stack(his, -1))
 
     # ----------------------------------------------------------------- reference route
     def statics_matrices(self, q: np.ndarray):

@@ -72,9 +72,10 @@ class Interval:
     def __mul__(self, other: Num) -> Interval:
         if not isinstance(other, Interval):
             k = np.asarray(other, dtype=float)
-            a, b = self.lo * k, self.hi * k
+            a, b = _times(self.lo, k), _times(self.hi, k)
             return Interval(np.minimum(a, b), np.maximum(a, b))
-        p = (self.lo * other.lo, self.lo * other.hi, self.hi * other.lo, self.hi * other.hi)
+        p = (_times(self.lo, other.lo), _times(self.lo, other.hi),
+             _times(self.hi, other.lo), _times(self.hi, other.hi))
         return Interval(
             np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])),
             np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])),
@@ -107,12 +108,26 @@ class Interval:
         return Interval(np.maximum(self.lo, floor), np.maximum(self.hi, floor))
 
 
+def _times(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a * b with 0 * inf = 0 (an exact zero factor, e.g. a constant's derivative)."""
+    with np.errstate(invalid="ignore"):
+        return np.where((a == 0.0) | (b == 0.0), 0.0, a * b)
+
+
 def _as_interval(x: Num) -> Interval:
     return x if isinstance(x, Interval) else Interval.point(x)
 
 
+def _dual(x: object) -> bool:
+    return type(x).__name__ == "Dual"
+
+
 def sqrt(x: Num) -> Num:
     """Square root; an interval's negative part is clipped (callers know the value >= 0)."""
+    if _dual(x):
+        r = sqrt(x.val)
+        k = 0.5 / r if not isinstance(r, Interval) else r.reciprocal() * 0.5
+        return type(x)(r, tuple(k * g for g in x.grad))
     if isinstance(x, Interval):
         return Interval(np.sqrt(np.maximum(x.lo, 0.0)), np.sqrt(np.maximum(x.hi, 0.0)))
     return np.sqrt(np.maximum(x, 0.0))
@@ -120,6 +135,9 @@ def sqrt(x: Num) -> Num:
 
 def cos(x: Num) -> Num:
     """Cosine; for an interval the exact range (extrema at multiples of pi included)."""
+    if _dual(x):
+        k = -sin(x.val)
+        return type(x)(cos(x.val), tuple(k * g for g in x.grad))
     if not isinstance(x, Interval):
         return np.cos(x)
     lo, hi = x.lo, x.hi
@@ -138,6 +156,9 @@ def cos(x: Num) -> Num:
 
 def sin(x: Num) -> Num:
     """Sine, as cos(x - pi/2)."""
+    if _dual(x):
+        k = cos(x.val)
+        return type(x)(sin(x.val), tuple(k * g for g in x.grad))
     if not isinstance(x, Interval):
         return np.sin(x)
     return cos(x - np.pi / 2)
@@ -145,6 +166,10 @@ def sin(x: Num) -> Num:
 
 def arccos(x: Num) -> Num:
     """arccos, arguments clipped to [-1, 1] (decreasing, so the bounds swap)."""
+    if _dual(x):
+        s1 = sqrt(1.0 - sq(x.val))
+        k = -(s1.reciprocal() if isinstance(s1, Interval) else 1.0 / s1)
+        return type(x)(arccos(x.val), tuple(k * g for g in x.grad))
     if isinstance(x, Interval):
         lo = np.clip(x.lo, -1.0, 1.0)
         hi = np.clip(x.hi, -1.0, 1.0)
@@ -153,7 +178,9 @@ def arccos(x: Num) -> Num:
 
 
 def sq(x: Num) -> Num:
-    """Square of a number or an interval."""
+    """Square of a number, an interval or a Dual."""
+    if _dual(x):
+        return type(x)(sq(x.val), tuple(2.0 * x.val * g for g in x.grad))
     return x.sq() if isinstance(x, Interval) else x * x
 
 
@@ -161,6 +188,14 @@ def angle(x: Num, y: Num) -> Num:
     """atan2(y, x); for an interval vector (a box not containing the origin) an enclosure
     of the angle, unwrapped around the angle of the box centre. Boxes that contain the
     origin get (-inf, inf)."""
+    if _dual(x) or _dual(y):
+        D = type(x) if _dual(x) else type(y)
+        xd = x if _dual(x) else D(x, tuple(0.0 for _ in y.grad))
+        yd = y if _dual(y) else D(y, tuple(0.0 for _ in x.grad))
+        r2 = sq(xd.val) + sq(yd.val)
+        inv = r2.reciprocal() if isinstance(r2, Interval) else 1.0 / r2
+        grad = tuple((xd.val * gy - yd.val * gx) * inv for gx, gy in zip(xd.grad, yd.grad))
+        return D(angle(xd.val, yd.val), grad)
     if not isinstance(x, Interval) and not isinstance(y, Interval):
         return np.arctan2(y, x)
     xi, yi = _as_interval(x), _as_interval(y)
