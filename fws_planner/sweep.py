@@ -317,8 +317,8 @@ def iter_local(tasks: Sequence[Mapping[str, Any]]) -> Iterator[dict[str, Any]]:
 
 
 def iter_dask(tasks: Sequence[Mapping[str, Any]], scheduler: str | None = None,
-              workers: int = 2, log: Callable[[str], None] | None = None
-              ) -> Iterator[dict[str, Any]]:
+              workers: int = 2, log: Callable[[str], None] | None = None,
+              connect_timeout: str = "20s") -> Iterator[dict[str, Any]]:
     """Run the tasks on a dask.distributed cluster, yielding points as they complete.
 
     ``scheduler``: address of a running scheduler (e.g. ``tcp://127.0.0.1:8786``); if None
@@ -340,7 +340,7 @@ def iter_dask(tasks: Sequence[Mapping[str, Any]], scheduler: str | None = None,
         address = scheduler
     try:
         try:
-            client = Client(address, timeout="20s")
+            client = Client(address, timeout=connect_timeout)
         except (OSError, TimeoutError) as exc:
             raise InputError(f"cannot reach the dask scheduler at {address}: {exc}") from None
         try:
