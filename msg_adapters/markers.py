@@ -3,7 +3,7 @@
 Namespaces: ``cells`` (one CUBE_LIST per body-space category, id = category, colours of
 :data:`fws_planner.figures.COLOURS`), ``path`` (LINE_STRIP of the body path),
 ``transfers`` (SPHERE_LIST of the transfer points), ``robot`` (LINE_STRIP C_L, J1, X2,
-J3, C_R). The first marker is a DELETEALL, so a new scene replaces the old one.
+J3, C_R). A new FW's scene starts with a DELETEALL, so it replaces the old one.
 
 Example
 -------
@@ -21,11 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from geometry_msgs.msg import Point, Vector3
-from matplotlib.colors import to_rgba
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fws_planner.figures import COLOURS
 from fws_planner.stance import WORLD
 
 EMPTY = np.zeros((0, 2))
@@ -44,6 +42,8 @@ class MarkerScene:
 
 
 def _colour(hex_or_name: str, alpha: float = 1.0) -> ColorRGBA:
+    from matplotlib.colors import to_rgba  # imported on first use: the node starts faster
+
     r, g, b, _ = to_rgba(hex_or_name)
     return ColorRGBA(r=float(r), g=float(g), b=float(b), a=float(alpha))
 
@@ -64,14 +64,20 @@ def _marker(header: Header, ns: str, mid: int, kind: int, scale: float, colour: 
     return m
 
 
-def markers_to_msg(scene: MarkerScene, header: Header | None = None) -> MarkerArray:
+def markers_to_msg(scene: MarkerScene, header: Header | None = None,
+                   clear: bool = True) -> MarkerArray:
+    """The scene as markers; ``clear`` puts a DELETEALL first (a new FW), else the markers
+    only replace those of the same namespace and id (a new plan over the same cells)."""
     header = header if header is not None else Header()
     header.frame_id = WORLD
     out = MarkerArray()
-    clear = Marker()
-    clear.header = header
-    clear.action = Marker.DELETEALL
-    out.markers.append(clear)
+    if clear:
+        wipe = Marker()
+        wipe.header = header
+        wipe.action = Marker.DELETEALL
+        out.markers.append(wipe)
+    if scene.cells:
+        from fws_planner.figures import COLOURS
     for cat, xy in sorted(scene.cells.items()):
         out.markers.append(_marker(header, "cells", cat, Marker.CUBE_LIST, scene.cell_size,
                                    _colour(COLOURS[cat], 0.6), xy))

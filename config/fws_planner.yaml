@@ -1,0 +1,52 @@
+# Parameters of the planner node (fws_planner) and the mock climber (fws_mock_climber).
+# Both load this file by default; pass your own with --ros-args --params-file FILE (it wins).
+# Units: N, m, N m, rad, s.
+
+# The robot, shared by both nodes (the source paper's Table 1 climber).
+/**:
+  ros__parameters:
+    robot:
+      W: 37.81
+      a: 0.152
+      b: 0.152
+      L: 0.304
+      mu_left: 0.8
+      mu_right: 0.8
+      tau_max: [5.74, 5.74, 5.74]
+      tau_min: [-5.74, -5.74, -5.74]
+    limbs: [limb1, limb2, limb3]
+    pose: 1
+    left_elbow: down
+
+fws_planner:
+  ros__parameters:
+    depth: 6
+    test: default
+    weight: margin
+    alpha: 5.0
+    spacing: 0.05
+    wall_tolerance: 0.005
+    loop_tolerance: 0.002
+    build_timeout: 10.0
+    map_resolution: 0.005
+    verify_samples: 32
+    body_speed: 0.05
+    joint_speed: 0.5
+    transfer_duration: 1.0
+    diagnostics_period: 1.0
+    cache:
+      capacity: 16
+      directory: ~/.cache/fws_planner
+
+fws_mock_climber:
+  ros__parameters:
+    # The stance it starts in: limb1 on the left wall, limb2 on the right one, h = 0.
+    stance:
+      left_limb: limb1
+      right_limb: limb2
+      y_left: 0.0
+      y_right: 0.0
+    start_body: [0.20, 0.15]
+    rate: 50.0
+    stance_period: 1.0
+    trajectory_topic: /fws_planner/joint_trajectory
