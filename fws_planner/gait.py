@@ -196,6 +196,18 @@ class _Points:
     body: np.ndarray      # (m, 2)
     q: np.ndarray         # (m, 2)
     leaf: np.ndarray      # (m,)
+    up: np.ndarray        # (m,) left elbow up
+
+    def subset(self, mask: np.ndarray) -> _Points:
+        return _Points(self.body[mask], self.q[mask], self.leaf[mask], self.up[mask])
+
+
+def left_elbow_up(model, q: np.ndarray) -> np.ndarray:
+    """True where the left limb's knee is counter-clockwise of C_L -> body (elbow up)."""
+    q = np.asarray(q, dtype=float)
+    J1 = np.stack([np.cos(q[..., 0]), np.sin(q[..., 0])], axis=-1)
+    X = model.body_position(q)
+    return X[..., 0] * J1[..., 1] - X[..., 1] * J1[..., 0] > 0
 
 
 def _raster(params, y_lo: float, y_hi: float, res: float) -> np.ndarray:
@@ -216,7 +228,7 @@ def _in_fw(fw, pts_world: np.ndarray, y_off: float, elbows=("down", "up"),
     cells = _cells(fw)
     comp = components(fw) if component is not None else None
     local = pts_world - np.array([0.0, y_off])
-    bodies, qs, leaves = [], [], []
+    bodies, qs, leaves, ups = [], [], [], []
     for elbow in elbows:
         q = model.ik_body(local, elbow=elbow)
         ok = np.all(np.isfinite(q), axis=-1)
@@ -228,7 +240,9 @@ def _in_fw(fw, pts_world: np.ndarray, y_off: float, elbows=("down", "up"),
         bodies.append(pts_world[idx[good]])
         qs.append(q[idx[good]])
         leaves.append(leaf[good])
-    return _Points(np.concatenate(bodies), np.concatenate(qs), np.concatenate(leaves))
+        ups.append(np.full(int(good.sum()), elbow == "up"))
+    return _Points(np.concatenate(bodies), np.concatenate(qs), np.concatenate(leaves),
+                   np.concatenate(ups))
 
 
 # --------------------------------------------------------------------------- climbing
@@ -237,7 +251,8 @@ class _Option:
     stance: Stance
     fw: Any
     score: float
-    index: int           # into the current points
+    body: np.ndarray     # transfer point in world
+    q_from: np.ndarray   # in the current chart
     q_to: np.ndarray
     d_from: float
     d_to: float
@@ -304,7 +319,11 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
             raise PlanningError(f"stance {len(stances) - 1} has no feasible body position "
                                 f"connected to the current one at depth {depth}",
                                 "no_connection")
+        # prefer motions that keep the left knee on its side (no flip through a straight limb)
+        same = pts.up == bool(left_elbow_up(fw.model, q))
         high = pts.body[:, 1] >= target
+        if (high & same).any():
+            high &= same
         if high.any():
             goal = _final_goal(fw, pts, high, target, s_)
             path = plan(fw, q, goal, weight=weight, alpha=alpha, spacing=spacing,
@@ -316,15 +335,22 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
                                 f"{float(pts.body[:, 1].max()):.3f} m (target {target:.3f} m)",
                                 "no_connection")
         lift_left = stance.left_y <= stance.right_y
-        option = _best_foothold(params, stance, lift_left, ml, mr, s_, pts, fw, fw_of, W,
-                                min_margin)
+        option = None
+        if same.any() and not same.all():
+            option = _best_foothold(params, stance, lift_left, ml, mr, s_, pts.subset(same), fw,
+                                    fw_of, W, min_margin)
+        if option is None or option.score < min_margin:
+            other = _best_foothold(params, stance, lift_left, ml, mr, s_, pts, fw, fw_of, W,
+                                   min_margin)
+            if other is not None and (option is None or other.score > option.score):
+                option = other
         if option is None:
             side = "left" if lift_left else "right"
             raise PlanningError(
                 f"no foothold on the {side} wall gives a transfer region from stance "
                 f"{len(stances) - 1} (contacts at {stance.left_y:g} m / {stance.right_y:g} m) "
                 f"at depth {depth}", "no_connection")
-        q_from = pts.q[option.index]
+        q_from = option.q_from
         path = plan(fw, q, q_from, weight=weight, alpha=alpha, spacing=spacing,
                     y_offset=stance.left_y)
         segments.append(Segment(len(stances) - 1, path))
@@ -335,7 +361,7 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
         else:
             mr = round((new.right_y - round(params.h, 9)) / s_)
             placed, lifted = new.right_limb, stance.right_limb
-        body = pts.body[option.index]
+        body = option.body
         q_last = np.array(path.waypoints[-1].q)
         transfers.append(Transfer(
             len(stances) - 1, len(stances), (float(body[0]), float(body[1])),
@@ -481,7 +507,7 @@ def _pointwise_score(params, cand: Stance, lift_left: bool, pts: _Points,
     near = (dist <= params.a + params.b) & (dist >= abs(params.a - params.b))
     if not near.any():
         return -np.inf
-    pts = _Points(pts.body[near], pts.q[near], pts.leaf[near])
+    pts = pts.subset(near)
     d_cur = d_cur[near]
     best = -np.inf
     for qn in _next_chart(model, cand, lift_left, pts):
@@ -531,8 +557,8 @@ def _transfer_option(cand: Stance, fw_new, lift_left: bool, pts: _Points, fw, W:
         return None
     k = int(np.argmax(exact))
     i = int(top[k])
-    return _Option(cand, fw_new, float(exact[k]) / W, i, best_q[i], float(d_from[k]),
-                   float(d_to[k]), pts.body[both])
+    return _Option(cand, fw_new, float(exact[k]) / W, pts.body[i], pts.q[i], best_q[i],
+                   float(d_from[k]), float(d_to[k]), pts.body[both])
 
 
 def _bar(total: float, enabled: bool):
