@@ -164,9 +164,9 @@ def plot_design_chart(doc: Mapping[str, Any], path: str | Path,
     note = ""
     ex, ey = _edges(xs), _edges(ys)
     if min(ex) <= mx <= max(ex) and min(ey) <= my <= max(ey):
-        ax.plot([mx], [my], marker="*", ms=16, color="#ff7f0e", mec="k", mew=1.0,
+        ax.plot([mx], [my], marker="*", ms=22, mfc="none", mec="#ff7f0e", mew=1.8,
                 ls="none", label=f"{name} ({kx} = {mx:.3g}, {ky} = {my:.3g})")
-        ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=False)
     else:
         note = f"\n({name} at {kx} = {mx:.3g}, {ky} = {my:.3g} lies outside the chart)"
     ax.set_xlabel(kx)
