@@ -22,7 +22,7 @@ from fws_planner.exceptions import FwsError
 from fws_planner.params import ClimberParams, parse_set_args
 
 #: Sub-commands, each a module ``fws_planner.commands.<name>``.
-COMMANDS = ("map", "sweep", "bench")
+COMMANDS = ("map", "sweep", "bench", "plan", "gait")
 
 
 class _Parser(argparse.ArgumentParser):

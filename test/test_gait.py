@@ -123,3 +123,40 @@ def test_start_body_and_refusals(params, cache):
     with pytest.raises(PlanningError) as exc:
         plan_climb(weak, 1.0, depth=5)
     assert exc.value.reason in ("start_infeasible", "no_connection")
+
+
+# --------------------------------------------------------------------------- CLI contract
+def test_cli_gait_writes_the_contract_json_and_figure_15(tmp_path):
+    import json
+
+    from fws_planner.cli import main
+
+    out, png = tmp_path / "gait.json", tmp_path / "gait.png"
+    assert main(["gait", "--params", "table3", "--climb", "0.8", "--depth", "6",
+                 "--cache-dir", str(tmp_path / "cache"), "--out", str(out),
+                 "--png", str(png)]) == 0
+    doc = json.loads(out.read_text())
+    assert {"stances", "segments", "transfers", "climbed"} <= set(doc)
+    assert doc["climbed"] >= 0.8 and doc["params"]["h"] == 0.4
+    assert doc["stances"][0]["left"] == {"limb": "limb_a", "y": 0.0}
+    assert doc["stances"][0]["right"] == {"limb": "limb_b", "y": 0.4}
+    for t in doc["transfers"]:
+        assert set(t) == {"from", "to", "body", "q_from", "q_to", "placed", "lifted"}
+    assert [s["stance"] for s in doc["segments"]] == list(range(len(doc["stances"])))
+    assert png.stat().st_size > 20_000
+    assert list((tmp_path / "cache").glob("*.npz"))
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--climb", "-1"], "climb"),
+    (["--climb", "x"], "climb"),
+    ([], "--climb"),
+    (["--climb", "1", "--start-body", "0.5"], "--start-body"),
+    (["--climb", "1", "--set", "mu=-1"], "mu"),
+])
+def test_cli_gait_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, needle):
+    from fws_planner.cli import main
+
+    assert main(["gait", "--depth", "5", "--out", str(tmp_path / "g.json"), *args]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and err[0].startswith("fws gait: error: ") and needle in err[0]

@@ -245,3 +245,88 @@ def test_plans_in_three_dimensions():
     with pytest.raises(PlanningError) as exc:
         plan(fw, start, model.centre)
     assert exc.value.reason == "goal_infeasible" and "obstacle" in str(exc.value)
+
+
+# --------------------------------------------------------------------------- CLI contract
+def _one_line_error(capsys):
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and err[0].startswith("fws plan: error: "), err
+    return err[0]
+
+
+def test_cli_plan_writes_the_contract_json_and_a_figure(tmp_path):
+    from fws_planner.cli import main
+
+    out, png = tmp_path / "plan.json", tmp_path / "plan.png"
+    rc = main(["plan", "--params", "table2", "--pose", "1", "--start-body", "0.62,0.6",
+               "--goal-body", "0.75,-0.1", "--weight", "margin", "--alpha", "5", "--depth",
+               "6", "--left-elbow", "down", "--out", str(out), "--png", str(png)])
+    assert rc == 0
+    import json
+
+    doc = json.loads(out.read_text())
+    assert {"waypoints", "length_body", "min_d_star", "params", "pose", "stats"} <= set(doc)
+    assert doc["pose"] == 1 and doc["params"]["h"] == 0.2 and doc["min_d_star"] > 0
+    w = doc["waypoints"][0]
+    assert set(w) == {"q", "body", "torques", "friction_ratio", "d_star"}
+    assert len(w["q"]) == 2 and len(w["torques"]) == 3 and len(w["friction_ratio"]) == 2
+    assert w["body"] == pytest.approx([0.62, 0.6])
+    assert doc["waypoints"][-1]["body"] == pytest.approx([0.75, -0.1])
+    assert png.stat().st_size > 10_000
+    # the same plan given in joint space
+    q_a = doc["waypoints"][0]["q"]
+    q_b = doc["waypoints"][-1]["q"]
+    out2 = tmp_path / "plan_q.json"
+    assert main(["plan", "--params", "table2", "--start-q", f"{q_a[0]},{q_a[1]}", "--goal-q",
+                 f"{q_b[0]},{q_b[1]}", "--weight", "margin", "--depth", "6",
+                 "--out", str(out2)]) == 0
+    assert json.loads(out2.read_text())["length_body"] == pytest.approx(doc["length_body"])
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--goal-body", "0.25,0.0"], "goal is infeasible: actuator_1 / friction_left"),
+    (["--goal-body", "0.25,x"], "--goal-body"),
+    (["--goal-body", "0.0,1.5"], "out of reach"),
+    (["--goal-body", "0.75,-0.1", "--goal-q", "0,1"], "exactly one of"),
+    (["--goal-body", "0.75,-0.1", "--weight", "fastest"], "weight"),
+    (["--goal-body", "0.75,-0.1", "--alpha", "-1"], "alpha"),
+    (["--goal-body", "0.75,-0.1", "--left-elbow", "sideways"], "left-elbow"),
+    (["--goal-body", "0.75,-0.1", "--set", "W=-3"], "W"),
+])
+def test_cli_plan_bad_input_is_one_line_and_exit_2(tmp_path, capsys, extra, needle):
+    from fws_planner.cli import main
+
+    rc = main(["plan", "--params", "table2", "--depth", "6", "--start-body", "0.62,0.6",
+               "--out", str(tmp_path / "p.json"), *extra])
+    assert rc == 2
+    assert needle in _one_line_error(capsys)
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_cli_plan_requires_out(capsys):
+    from fws_planner.cli import main
+
+    assert main(["plan", "--start-body", "0.62,0.6", "--goal-body", "0.7,0.0"]) == 2
+    assert "--out" in _one_line_error(capsys)
+
+
+def test_cli_plan_unconnected_goal_subprocess(tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "fws_planner", "plan", "--params", "table2", "--depth", "6",
+         "--start-body", "0.62,0.6", "--goal-q", "3.0,3.0", "--out", str(tmp_path / "p.json")],
+        capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert lines == [lines[-1]] and "goal is infeasible: kinematic" in lines[-1]
+
+
+def test_paper_figures_10_to_13(tmp_path, fw2, paths):
+    from fws_planner.plan_figures import save_path_figure, save_profile_figure
+
+    _, _, dist, marg = paths
+    f10 = save_path_figure(fw2, dist, tmp_path / "fig10.png", others={"margin": marg})
+    f13 = save_profile_figure(fw2, marg, tmp_path / "fig13.png")
+    assert f10.stat().st_size > 20_000 and f13.stat().st_size > 20_000
