@@ -107,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
             "dask_own_cluster": round(results["dask_own"] / npts, 3),
             "dask_running_cluster": round(results["dask_warm"] / npts, 3),
             "one_point_in_process": round(per_worker, 3),
+            "one_point_on_a_worker": round(
+                sum(p["seconds"] for p in warm.document["points"]) / npts, 3),
         },
         "identical_results": same,
     }
@@ -149,7 +151,8 @@ def write_docs(s: dict) -> None:
         f"| dask, running 2-worker LocalCluster (`--scheduler`) | {sec['dask_warm']} | "
         f"{pf['dask_running_cluster']} |",
         "",
-        f"One point in process (tree + measures): {pf['one_point_in_process']} s. Starting "
+        f"One point (tree + measures) took {pf['one_point_in_process']} s in process and "
+        f"{pf['one_point_on_a_worker']} s on a worker of the running cluster. Starting "
         f"the two-worker LocalCluster took {sec['cluster_start']} s. The three runs gave "
         f"identical points (every field but `seconds`): {s['identical_results']}.",
         END,

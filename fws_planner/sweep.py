@@ -369,10 +369,14 @@ def run_sweep(
     resume: bool = False,
     progress: bool = True,
     log: Callable[[str], None] | None = None,
+    flush_seconds: float = 0.5,
 ) -> SweepResult:
-    """Run ``spec``, rewriting ``out`` after every finished point; see the module docstring.
+    """Run ``spec``, rewriting ``out`` as points finish; see the module docstring.
 
-    A KeyboardInterrupt (Ctrl-C) propagates after the finished points are on disk.
+    The file is rewritten after a finished point unless the last rewrite is younger than
+    ``flush_seconds`` (a bound on the cost of rewriting a file of thousands of points
+    for fast points); whatever happens, the finished points are written before this
+    returns or raises. A KeyboardInterrupt (Ctrl-C) propagates after they are on disk.
     """
     if executor not in EXECUTORS:
         raise ParameterError("executor", executor, f"choose one of {EXECUTORS}")
@@ -394,7 +398,10 @@ def run_sweep(
         return {**header, "executor": executor, "complete": not missing,
                 "n_points": len(grid_points), "points": [pt for _, pt in pts]}
 
-    write_atomic(out, document())
+    try:
+        write_atomic(out, document())
+    except OSError as exc:
+        raise InputError(f"cannot write {out}: {exc}") from None
     bar = None
     if progress:
         from tqdm import tqdm
@@ -403,6 +410,8 @@ def run_sweep(
                    smoothing=0.0, file=sys.stderr, dynamic_ncols=True)
     tasks = [spec.task(v) for v in todo]
     computed = 0
+    last_write = time.monotonic()
+    dirty = False
     if executor == "local":
         stream = iter_local(tasks)
     else:
@@ -411,10 +420,15 @@ def run_sweep(
         for pt in stream:
             done[point_key(pt["values"])] = pt
             computed += 1
-            write_atomic(out, document())
+            dirty = True
+            if time.monotonic() - last_write >= flush_seconds or computed == len(todo):
+                write_atomic(out, document())
+                last_write, dirty = time.monotonic(), False
             if bar is not None:
                 bar.update(1)
     finally:
+        if dirty:
+            write_atomic(out, document())
         close = getattr(stream, "close", None)
         if close is not None:
             close()

@@ -78,6 +78,15 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, ar
     assert not out.exists()
 
 
+def test_an_unwritable_out_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    rc = run_cli(["--vary", "i_nd=0.5", "--depth", "3", "--no-progress",
+                  "--out", str(blocker / "s.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 2 and "cannot write" in err[-1]
+
+
 def test_an_unreachable_scheduler_is_an_input_error():
     spec = SweepSpec(ClimberParams.from_name("table1"), parse_vary(["i_nd=0.5"]), depth=3)
     stream = sweep.iter_dask([spec.task({"i_nd": 0.5})], scheduler="tcp://127.0.0.1:9",
@@ -179,6 +188,24 @@ def test_ctrl_c_keeps_the_finished_points_and_resume_completes(small_local, tmp_
     res = run_sweep(spec, out, resume=True, progress=False)
     assert res.reused == 2 and res.computed == 4
     assert without_seconds(json.loads(out.read_text())) == without_seconds(full)
+
+
+def test_the_file_grows_as_points_complete(tmp_path, monkeypatch):
+    real = sweep.evaluate_point
+    out = tmp_path / "s.json"
+    seen = []
+
+    def checking(task):
+        doc = json.loads(out.read_text())  # a valid document at every moment
+        seen.append(len(doc["points"]))
+        return real(task)
+
+    monkeypatch.setattr(sweep, "evaluate_point", checking)
+    spec = SweepSpec(ClimberParams.from_name("table1"), parse_vary(["i_nd=0.4,0.5,0.6"]),
+                     depth=3)
+    run_sweep(spec, out, progress=False, flush_seconds=0.0)
+    assert seen == [0, 1, 2]
+    assert len(json.loads(out.read_text())["points"]) == 3
 
 
 # --------------------------------------------------------------------------- dask
