@@ -44,8 +44,11 @@ True
 
 from __future__ import annotations
 
+import hashlib
 import math
+import threading
 import time
+import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -71,6 +74,9 @@ LIMBS = ("limb_a", "limb_b", "limb_c")
 DEFAULT_FOOTHOLD_SPACING = 0.1
 #: Default body-space raster for transfer regions (m).
 DEFAULT_RESOLUTION = 0.02
+#: Footholds are screened on every SCREEN-th raster point; those scoring at least
+#: SCREEN_SLACK * min_margin there are evaluated on the full raster and their FW.
+SCREEN, SCREEN_SLACK = 4, 1.0
 
 
 # --------------------------------------------------------------------------- results
@@ -457,7 +463,15 @@ def _best_foothold(params, stance: Stance, lift_left: bool, ml: int, mr: int, s_
     m_cur = ml if lift_left else mr
     m_top = math.floor((top - base) / s_ + 1e-9)
     free = next(limb for limb in LIMBS if limb not in (stance.left_limb, stance.right_limb))
-    d_cur = margin.evaluate(fw.model, pts.q).d_star
+    # screen on every SCREEN-th point (a coarser raster): a ranking, refined below
+    screen = pts.subset(np.arange(pts.body.shape[0]) % SCREEN == 0)
+    d_cur = None
+    # the gait repeats itself (translation invariance): remember screening scores per FW,
+    # keyed by the screened points and the candidate relative to the current left contact
+    rel = np.round(screen.body - np.array([0.0, stance.left_y]), 9)
+    memo = _score_memo(fw)
+    tag = (hashlib.sha1(rel.tobytes() + screen.up.tobytes()).hexdigest(),
+           params.with_overrides({"h": 0.0}).key(), lift_left)
     best: _Option | None = None
     screened = []
     for m in range(m_top, m_cur, -1):  # highest foothold first
@@ -469,11 +483,18 @@ def _best_foothold(params, stance: Stance, lift_left: bool, ml: int, mr: int, s_
         else:
             cands = [Stance(stance.left_limb, stance.left_y, free, y_new, p) for p in (1, 2)]
         for cand in cands:
-            score = _pointwise_score(params, cand, lift_left, pts, d_cur) / W
+            key = (tag, round(cand.left_y - stance.left_y, 9),
+                   round(cand.right_y - stance.left_y, 9), cand.pose)
+            score = memo.get(key)
+            if score is None:
+                if d_cur is None:
+                    d_cur = margin.evaluate(fw.model, screen.q).d_star
+                score = _pointwise_score(params, cand, lift_left, screen, d_cur) / W
+                memo[key] = score
             if not score > 0:
                 continue
             screened.append((cand, score))
-            if score < min_margin:
+            if score < SCREEN_SLACK * min_margin:
                 continue
             opt = _transfer_option(cand, fw_of(cand), lift_left, pts, fw, W)
             if opt is not None and (best is None or opt.score > best.score):
@@ -486,6 +507,18 @@ def _best_foothold(params, stance: Stance, lift_left: bool, ml: int, mr: int, s_
         if opt is not None and (best is None or opt.score > best.score):
             best = opt
     return best
+
+
+_SCORES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_SCORES_LOCK = threading.Lock()
+
+
+def _score_memo(fw) -> dict:
+    with _SCORES_LOCK:
+        memo = _SCORES.get(fw)
+        if memo is None:
+            memo = _SCORES[fw] = {}
+    return memo
 
 
 def _next_chart(model, cand: Stance, lift_left: bool, pts: _Points):
@@ -508,22 +541,19 @@ def _pointwise_score(params, cand: Stance, lift_left: bool, pts: _Points,
     if not near.any():
         return -np.inf
     pts = pts.subset(near)
-    d_cur = d_cur[near]
-    best = -np.inf
-    for qn in _next_chart(model, cand, lift_left, pts):
-        ok = np.all(np.isfinite(qn), axis=-1)
-        if not ok.any():
-            continue
-        q_ok = qn[ok]
-        reach_ok = model.reach(q_ok) > 0
-        if not reach_ok.any():
-            continue
-        idx = np.nonzero(ok)[0][reach_ok]
-        d_new = margin.evaluate(model, qn[idx]).d_star
-        good = model.joint_ok(qn[idx]) & (d_new > 0)
-        if good.any():
-            best = max(best, float(np.max(np.minimum(d_cur[idx], d_new)[good])))
-    return best
+    charts = _next_chart(model, cand, lift_left, pts)
+    qn = np.concatenate(charts)  # every branch in one batch
+    d_now = np.tile(d_cur[near], len(charts))
+    ok = np.all(np.isfinite(qn), axis=-1)
+    ok[ok] = model.reach(qn[ok]) > 0
+    if not ok.any():
+        return -np.inf
+    q_ok = qn[ok]
+    d_new = margin.evaluate(model, q_ok).d_star
+    good = model.joint_ok(q_ok) & (d_new > 0)
+    if not good.any():
+        return -np.inf
+    return float(np.max(np.minimum(d_now[ok], d_new)[good]))
 
 
 def _transfer_option(cand: Stance, fw_new, lift_left: bool, pts: _Points, fw, W: float,

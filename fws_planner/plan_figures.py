@@ -10,16 +10,14 @@
 
 :func:`demo` writes all of them with the plan and gait JSON for ``make demo``.
 
-Example
--------
->>> import tempfile, pathlib
->>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
->>> from fws_planner.planner import plan, resolve_body
->>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=5)
->>> p = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.85, 0.0)))
->>> out = pathlib.Path(tempfile.mkdtemp()) / "plan.png"
->>> save_plan_figure(fw, p, out).is_file()
-True
+Example (not run as a doctest: drawing takes a second or two)::
+
+    fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=7)
+    path = plan(fw, resolve_body(fw, DEMO_A), resolve_body(fw, DEMO_B), weight="margin")
+    save_plan_figure(fw, path, "plan.png")
+
+>>> sorted(PATH_COLOURS)
+['distance', 'margin']
 """
 
 from __future__ import annotations

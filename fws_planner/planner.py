@@ -166,12 +166,39 @@ class _Cells:
             grid = np.stack(np.meshgrid(*[np.arange(self.size)] * model.dim, indexing="ij"),
                             axis=-1).reshape(-1, model.dim)
             self.raster = fwgraph.IntegerLocator(fw)(grid.astype(np.int64))
+        self.scale = scale
+        self.d_star = np.array(fw.d_star, dtype=float)
+        self.centres = np.array(fw.centres, dtype=float)
+
+        self.periodic = np.asarray(model.periodic, dtype=bool)
+        self.nodes = np.nonzero(self.feasible)[0]
+        self._matrices: dict = {}
+
+    def matrix(self, g: nx.Graph, weight: str, alpha: float):
+        """Sparse (compact node index) adjacency of the search graph under ``weight``."""
+        key = (weight, alpha)
+        m = self._matrices.get(key)
+        if m is None:
+            import scipy.sparse
+
+            eu, ev = g.graph["edge_u"], g.graph["edge_v"]
+            w = np.asarray(g.graph["edge_distance"], dtype=float)
+            if weight == "margin":
+                dn = self.d_star / self.scale
+                w = fwgraph.margin_weights(w, dn[eu], dn[ev], alpha)
+            # csgraph drops explicit zeros: a zero-length edge must still be an edge
+            w = np.maximum(w, 1e-15)
+            u, v = np.searchsorted(self.nodes, eu), np.searchsorted(self.nodes, ev)
+            n = self.nodes.size
+            m = scipy.sparse.csr_matrix((w, (u, v)), shape=(n, n))
+            self._matrices[key] = m
+        return m
 
     def leaf(self, fw, q: np.ndarray) -> np.ndarray:
         """Leaf row of each point q (m, n) (any angles; periodic axes wrapped)."""
         if self.raster is None:
             return fw.locate(q)
-        q = wrap_into(fw.model, q)
+        q = np.where(self.periodic, self.lower + np.mod(q - self.lower, self.span), q)
         cell = np.floor((q - self.lower) / self.finest).astype(np.int64)
         cell = np.clip(cell, 0, self.size - 1)
         key = np.zeros(cell.shape[0], dtype=np.int64)
@@ -497,20 +524,38 @@ def _nearest_goal(fw, cells: _Cells, goal: np.ndarray, comp: np.ndarray, compone
 
 # --------------------------------------------------------------------------- search
 def _cell_path(fw, g: nx.Graph, s: int, t: int, weight: str, alpha: float) -> list[int]:
+    """Leaves from s to t minimising the weight: Dijkstra on a cached sparse matrix."""
     if s == t:
         return [s]
-    if weight == "distance":
-        w: Any = "distance"
-    elif alpha == fwgraph.DEFAULT_ALPHA:
-        w = "margin"
-    else:
-        scale = float(getattr(fw.model, "force_scale", 1.0))
-        dn = fw.d_star / scale
+    from scipy.sparse.csgraph import dijkstra
 
-        def w(u, v, e):
-            return e["distance"] * (0.5 * (1.0 / dn[u] + 1.0 / dn[v])) ** alpha
-    _, path = nx.bidirectional_dijkstra(g, s, t, weight=w)
-    return [int(c) for c in path]
+    cells = _cells(fw)
+    M = cells.matrix(g, weight, alpha)
+    si, ti = np.searchsorted(cells.nodes, [s, t])
+    _, pred = dijkstra(M, directed=False, indices=int(si), return_predecessors=True)
+    if pred[ti] < 0:
+        raise PlanningError(f"no feasible connection at this resolution (depth {fw.depth}) "
+                            "between start and goal", "no_connection")
+    out = [int(ti)]
+    while out[-1] != si:
+        out.append(int(pred[out[-1]]))
+    return [int(cells.nodes[i]) for i in reversed(out)]
+
+
+def cell_path_reference(fw, s: int, t: int, weight: str = "distance",
+                        alpha: float = 5.0) -> list[int]:
+    """Reference route for :func:`_cell_path`: networkx's Dijkstra on the search graph with
+    the weight computed edge by edge from the node margins."""
+    g = fwgraph.search_graph(fw)
+    scale = float(getattr(fw.model, "force_scale", 1.0))
+    dn = fw.d_star / scale
+
+    def w(u, v, e):
+        if weight == "distance":
+            return e["distance"]
+        return e["distance"] * (0.5 * (1.0 / dn[u] + 1.0 / dn[v])) ** alpha
+
+    return [int(c) for c in nx.dijkstra_path(g, s, t, weight=w)]
 
 
 def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
@@ -572,7 +617,7 @@ def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
     g_leaf, g_pts = g_att
 
     cell_path = _cell_path(fw, g, s_leaf, g_leaf, weight, alpha)
-    centres = fw.centres[cell_path]
+    centres = cells.centres[cell_path]
     # start (and its attach segment), cell centres, goal (attach segment reversed)
     raw = np.vstack([s_pts, centres, g_pts[::-1]])
     raw = _unwrap(model, raw)
@@ -594,8 +639,8 @@ def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
     bodies = np.array([w.body for w in waypoints])
     length = float(np.sum(np.linalg.norm(np.diff(bodies, axis=0), axis=-1)))
     stats = {
-        "graph_nodes": g.number_of_nodes(),
-        "graph_edges": g.number_of_edges(),
+        "graph_nodes": int(cells.nodes.size),
+        "graph_edges": int(len(g.graph["edge_u"])),
         "cells_on_path": len(cell_path),
         "vertices": int(poly.shape[0]),
         "waypoints": len(waypoints),
@@ -624,8 +669,7 @@ def make_waypoints(model, qs: np.ndarray, y_offset: float = 0.0) -> list[Waypoin
         tau = np.zeros((qs.shape[0], 0))
         ratio = np.zeros((qs.shape[0], 0))
     return [
-        Waypoint(tuple(float(v) for v in qs[i]), (float(body[i, 0]), float(body[i, 1])),
-                 tuple(float(v) for v in tau[i]), tuple(float(v) for v in ratio[i]),
-                 float(res.d_star[i]))
-        for i in range(qs.shape[0])
+        Waypoint(tuple(q), (bx, by), tuple(t), tuple(r), d)
+        for q, (bx, by), t, r, d in zip(qs.tolist(), body.tolist(), tau.tolist(),
+                                         ratio.tolist(), res.d_star.tolist())
     ]

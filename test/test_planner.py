@@ -62,6 +62,35 @@ def test_waypoint_d_star_agrees_with_the_lp(fw2, paths):
         assert w.d_star == pytest.approx(margin.d_star_highs(g, r), rel=1e-6, abs=1e-6)
 
 
+def test_fast_dijkstra_agrees_with_networkx_reference(fw2):
+    from fws_planner.graph import search_graph
+    from fws_planner.planner import _cell_path, cell_path_reference
+
+    g = search_graph(fw2)
+    comp = components(fw2)
+    main = comp[fw2.locate(resolve_body(fw2, A_BODY))]
+    cells = np.nonzero(comp == main)[0]
+    rng = np.random.default_rng(3)
+
+    def cost(path, weight, alpha):
+        total = 0.0
+        dn = fw2.d_star / fw2.model.force_scale
+        for u, v in zip(path[:-1], path[1:]):
+            d = g.edges[u, v]["distance"]
+            total += d if weight == "distance" else d * (0.5 * (1 / dn[u] + 1 / dn[v])) ** alpha
+        return total
+
+    for weight, alpha in (("distance", 5.0), ("margin", 5.0), ("margin", 2.0)):
+        for _ in range(5):
+            s, t = (int(c) for c in rng.choice(cells, 2, replace=False))
+            fast = _cell_path(fw2, g, s, t, weight, alpha)
+            ref = cell_path_reference(fw2, s, t, weight, alpha)
+            assert fast[0] == s and fast[-1] == t
+            assert all(g.has_edge(u, v) for u, v in zip(fast[:-1], fast[1:]))
+            assert cost(fast, weight, alpha) == pytest.approx(cost(ref, weight, alpha),
+                                                              rel=1e-9)
+
+
 def test_margin_path_has_more_margin_and_is_longer(paths):
     _, _, dist, marg = paths
     assert marg.min_d_star > dist.min_d_star

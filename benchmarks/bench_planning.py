@@ -1,0 +1,160 @@
+"""Planning benchmarks (issue 3): a plan on a cached FW, and a 2 m climb cold and warm.
+
+Run: ``.venv/bin/python benchmarks/bench_planning.py [--repeats N] [--json FILE]``.
+
+* plan: Table 2, depth 7, the FW and its search graph built beforehand (cached); the
+  paper-style A -> B pair and random feasible pairs, both weights; median wall time of
+  :func:`fws_planner.planner.plan` (target < 20 ms).
+* climb: Table 3, 2 m, depth 7: cold = a fresh :class:`~fws_planner.cache.FwCache` (every
+  stance FW built, graphs too; target < 5 s), warm = the same cache again (target < 0.5 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from fws_planner import ClimberParams, PlanarClimber, build_force_workspace  # noqa: E402
+from fws_planner.cache import FwCache  # noqa: E402
+from fws_planner.exceptions import PlanningError  # noqa: E402
+from fws_planner.gait import plan_climb  # noqa: E402
+from fws_planner.graph import components, search_graph  # noqa: E402
+from fws_planner.plan_figures import DEMO_A, DEMO_B  # noqa: E402
+from fws_planner.planner import plan, resolve_body  # noqa: E402
+from fws_planner.robot import FEASIBLE  # noqa: E402
+
+
+def machine() -> dict:
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    return {"nproc": os.cpu_count(), "cpu": cpu, "python": platform.python_version(),
+            "numpy": np.__version__, "date": datetime.date.today().isoformat(),
+            "load_average_1min": round(load[0], 2)}
+
+
+def pairs(fw, n: int, seed: int = 1):
+    """The A -> B pair plus n random pairs of feasible cell centres in the main component."""
+    comp = components(fw)
+    a, b = resolve_body(fw, DEMO_A), resolve_body(fw, DEMO_B)
+    main = comp[fw.locate(a)]
+    cells = np.nonzero((fw.label == FEASIBLE) & (comp == main))[0]
+    rng = np.random.default_rng(seed)
+    out = [("A->B", a, b)]
+    for k in range(n):
+        i, j = rng.choice(cells, 2, replace=False)
+        out.append((f"random{k}", fw.centres[i], fw.centres[j]))
+    return out
+
+
+def bench_plan(repeats: int, n_random: int) -> dict:
+    fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=7)
+    t0 = time.perf_counter()
+    search_graph(fw)
+    components(fw)
+    graph_s = time.perf_counter() - t0
+    result = {"fw_build_s": fw.stats.seconds, "graph_build_s": graph_s,
+              "feasible_cells": int((fw.label == FEASIBLE).sum()),
+              "edges": search_graph(fw).number_of_edges()}
+    for weight in ("distance", "margin"):
+        times, lengths = [], []
+        for _name, a, b in pairs(fw, n_random):
+            plan(fw, a, b, weight=weight)  # warm the per-FW helpers once
+            for _ in range(repeats):
+                t = time.perf_counter()
+                try:
+                    p = plan(fw, a, b, weight=weight)
+                except PlanningError:
+                    continue
+                times.append(time.perf_counter() - t)
+                lengths.append(p.length_body)
+        ab = plan(fw, *pairs(fw, 0)[0][1:], weight=weight)
+        result[weight] = {
+            "median_ms": 1e3 * statistics.median(times), "p90_ms":
+            1e3 * float(np.percentile(times, 90)), "max_ms": 1e3 * max(times),
+            "plans": len(times), "A_B_length_m": ab.length_body,
+            "A_B_min_d_star_over_W": ab.min_d_star / 300.0,
+        }
+    return result
+
+
+def bench_climb(repeats: int, climb: float = 2.0) -> dict:
+    params = ClimberParams.from_name("table3")
+    cold, warm = [], []
+    gait = None
+    for _ in range(repeats):
+        cache = FwCache(capacity=32)
+        t = time.perf_counter()
+        gait = plan_climb(params, climb, depth=7, cache=cache)
+        cold.append(time.perf_counter() - t)
+        for _ in range(2):
+            t = time.perf_counter()
+            plan_climb(params, climb, depth=7, cache=cache)
+            warm.append(time.perf_counter() - t)
+    return {
+        "climb_m": climb, "climbed_m": gait.climbed, "stances": len(gait.stances),
+        "fw_builds_cold": gait.stats["fw_builds"], "distinct_fws": gait.stats["distinct_fws"],
+        "cold_median_s": statistics.median(cold), "cold_max_s": max(cold),
+        "warm_median_s": statistics.median(warm), "warm_max_s": max(warm),
+        "build_seconds_cold": cache.stats.build_seconds / max(1, cache.stats.builds)
+        * gait.stats["fw_builds"],
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=20, help="timed plans per pair (default 20)")
+    ap.add_argument("--random-pairs", type=int, default=10)
+    ap.add_argument("--climb-repeats", type=int, default=3)
+    ap.add_argument("--json", type=Path, help="also write the numbers as JSON")
+    args = ap.parse_args(argv)
+    m = machine()
+    print(f"machine: {m['nproc']} x {m['cpu']}, Python {m['python']}, numpy {m['numpy']}, "
+          f"{m['date']}, load average {m['load_average_1min']}")
+    p = bench_plan(args.repeats, args.random_pairs)
+    c = bench_climb(args.climb_repeats)
+    rows = [
+        ("plan, table2 depth 7, cached FW, distance", f"{p['distance']['median_ms']:.1f} ms",
+         f"p90 {p['distance']['p90_ms']:.1f} ms", "< 20 ms"),
+        ("plan, table2 depth 7, cached FW, margin", f"{p['margin']['median_ms']:.1f} ms",
+         f"p90 {p['margin']['p90_ms']:.1f} ms", "< 20 ms"),
+        ("2 m climb, table3 depth 7, cold cache", f"{c['cold_median_s']:.2f} s",
+         f"max {c['cold_max_s']:.2f} s, {c['fw_builds_cold']} FW builds", "< 5 s"),
+        ("2 m climb, table3 depth 7, warm cache", f"{c['warm_median_s']:.3f} s",
+         f"max {c['warm_max_s']:.3f} s", "< 0.5 s"),
+    ]
+    w = max(len(r[0]) for r in rows)
+    print(f"{'measure'.ljust(w)}  {'median':>9}  {'spread':<34} target")
+    for r in rows:
+        print(f"{r[0].ljust(w)}  {r[1]:>9}  {r[2]:<34} {r[3]}")
+    print(f"(FW build {p['fw_build_s'] * 1e3:.0f} ms, search graph {p['graph_build_s'] * 1e3:.0f}"
+          f" ms for {p['feasible_cells']} feasible cells / {p['edges']} edges; A->B: distance "
+          f"{p['distance']['A_B_length_m']:.2f} m, margin {p['margin']['A_B_length_m']:.2f} m; "
+          f"climb: {c['stances']} stances, {c['distinct_fws']} distinct FWs, climbed "
+          f"{c['climbed_m']:.2f} m)")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({"machine": m, "plan": p, "climb": c}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
