@@ -640,7 +640,7 @@ def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
     length = float(np.sum(np.linalg.norm(np.diff(bodies, axis=0), axis=-1)))
     stats = {
         "graph_nodes": int(cells.nodes.size),
-        "graph_edges": int(len(g.graph["edge_u"])),
+        "graph_edges": len(g.graph["edge_u"]),
         "cells_on_path": len(cell_path),
         "vertices": int(poly.shape[0]),
         "waypoints": len(waypoints),

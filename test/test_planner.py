@@ -3,6 +3,7 @@ refusals with reasons, goal tolerance, the +-pi seam, n = 3."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -75,7 +76,7 @@ def test_fast_dijkstra_agrees_with_networkx_reference(fw2):
     def cost(path, weight, alpha):
         total = 0.0
         dn = fw2.d_star / fw2.model.force_scale
-        for u, v in zip(path[:-1], path[1:]):
+        for u, v in itertools.pairwise(path):
             d = g.edges[u, v]["distance"]
             total += d if weight == "distance" else d * (0.5 * (1 / dn[u] + 1 / dn[v])) ** alpha
         return total
@@ -86,7 +87,7 @@ def test_fast_dijkstra_agrees_with_networkx_reference(fw2):
             fast = _cell_path(fw2, g, s, t, weight, alpha)
             ref = cell_path_reference(fw2, s, t, weight, alpha)
             assert fast[0] == s and fast[-1] == t
-            assert all(g.has_edge(u, v) for u, v in zip(fast[:-1], fast[1:]))
+            assert all(g.has_edge(u, v) for u, v in itertools.pairwise(fast))
             assert cost(fast, weight, alpha) == pytest.approx(cost(ref, weight, alpha),
                                                               rel=1e-9)
 
