@@ -13,12 +13,11 @@
 
 Example
 -------
->>> import tempfile, pathlib
->>> from fws_planner.params import ClimberParams
->>> out = pathlib.Path(tempfile.mkdtemp()) / "fig9.png"
->>> fws = build_designs(ClimberParams.from_name("table1"), "i_nd", [0.45, 0.6], depth=4)
->>> plot_small_multiples(fws, ["i_nd = 0.45", "i_nd = 0.6"], out).is_file()
-True
+>>> doc = {"varied": ["a_nd", "i_nd"], "vary": {"a_nd": [0.4, 0.5], "i_nd": [0.5]},
+...        "points": [{"values": {"a_nd": 0.5, "i_nd": 0.5}, "feasible_fraction": 0.6}]}
+>>> xs, ys, Z = chart_matrix(doc, "feasible_fraction")
+>>> Z.tolist()
+[[nan, 0.6]]
 """
 
 from __future__ import annotations

@@ -113,7 +113,8 @@ def parse_vary(items: Sequence[str]) -> tuple[Vary, ...]:
                 raise InputError(f"--vary {item!r}: N must be at least 1")
             if n == 1 and lo != hi:
                 raise InputError(f"--vary {item!r}: N=1 needs LO == HI")
-            values = tuple(float(v) for v in np.linspace(lo, hi, n))
+            # 12 significant digits: 0.3:0.75:10 gives 0.35, not 0.35000000000000003
+            values = tuple(float(f"{v:.12g}") for v in np.linspace(lo, hi, n))
         else:
             parts = [p.strip() for p in spec.split(",")]
             if not spec.strip() or any(not p for p in parts):
