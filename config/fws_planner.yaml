@@ -47,6 +47,6 @@ fws_mock_climber:
       y_left: 0.0
       y_right: 0.0
     start_body: [0.20, 0.15]
-    rate: 50.0
+    rate: 25.0
     stance_period: 1.0
     trajectory_topic: /fws_planner/joint_trajectory

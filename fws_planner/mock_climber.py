@@ -36,11 +36,19 @@ from fws_planner.chart_path import TrajectorySegment
 from fws_planner.climber import PlanarClimber
 from fws_planner.exceptions import FwsError, InputError, ParameterError
 from fws_planner.kinematics import wrap_angle
-from fws_planner.node import ROBOT_DEFAULTS, ROBOT_DOC, robot_params, spin_main
+from fws_planner.node import (
+    ROBOT_DEFAULTS,
+    ROBOT_DOC,
+    config_defaults,
+    robot_params,
+    spin_main,
+    typed_like,
+)
 from fws_planner.stance import (
     Stance,
     chain,
     parse_chart,
+    pose_from_joint_angles,
     q_from_joint_angles,
     reading_of,
     stance_after_transfer,
@@ -62,7 +70,7 @@ MOCK_DEFAULTS = {
     "stance.y_left": (0.0, "height of the left contact in world (m)"),
     "stance.y_right": (0.0, "height of the right contact in world (m)"),
     "start_body": ([0.20, 0.15], "body position at start, in world (m)"),
-    "rate": (50.0, "joint_states rate and execution step (Hz)"),
+    "rate": (25.0, "joint_states rate and execution step (Hz)"),
     "stance_period": (1.0, "period of stance and load messages (s)"),
     "trajectory_topic": ("/fws_planner/joint_trajectory", "the planner's trajectory topic"),
     "loop_tolerance": (0.002, "largest loop-closure error accepted in a trajectory (m)"),
@@ -84,11 +92,14 @@ class MockClimber(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        shipped = config_defaults(NODE_NAME)
         for key, default in ROBOT_DEFAULTS.items():
-            self.declare_parameter(f"robot.{key}", default,
+            name = f"robot.{key}"
+            self.declare_parameter(name, typed_like(shipped.get(name, default), default),
                                    ParameterDescriptor(description=ROBOT_DOC[key]))
         for name, (default, doc) in MOCK_DEFAULTS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=doc))
+            self.declare_parameter(name, typed_like(shipped.get(name, default), default),
+                                   ParameterDescriptor(description=doc))
         p = self.get_parameter
         self.robot = robot_params({k: p(f"robot.{k}").value for k in ROBOT_DEFAULTS})
         self.limbs = tuple(p("limbs").value)
@@ -101,7 +112,7 @@ class MockClimber(Node):
                 raise ParameterError("stance", limb, f"not one of the limbs {list(self.limbs)}")
         self.stance = Stance(left, right, float(p("stance.y_left").value),
                              float(p("stance.y_right").value))
-        self.model = self._model(self.stance)
+        self.model = self._model(self.stance, self.pose)
         body = [float(v) for v in p("start_body").value]
         if len(body) != 2:
             raise ParameterError("start_body", body, "give two numbers (x, y) in m")
@@ -126,8 +137,8 @@ class MockClimber(Node):
         self.get_logger().info(f"mock climber in {self.stance.chart}, body at "
                                f"{np.round(body, 4).tolist()} m")
 
-    def _model(self, stance: Stance) -> PlanarClimber:
-        return PlanarClimber(stance.params_for(self.robot), pose=self.pose)
+    def _model(self, stance: Stance, pose: int) -> PlanarClimber:
+        return PlanarClimber(stance.params_for(self.robot), pose=pose)
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -181,11 +192,13 @@ class MockClimber(Node):
             new = stance_after_transfer(self.stance, here, left, right, seg.positions[0],
                                         self.robot.a, self.robot.b, self.robot.L,
                                         self.wall_tolerance)
-            self.stance, self.model = new, self._model(new)
+            probe = self._model(new, self.model.pose)
+            pose = pose_from_joint_angles(probe, seg.positions[0], self.loop_tolerance)
+            self.stance, self.model = new, self._model(new, pose or self.model.pose)
             self.transfers += 1
             self.publish_stance()
-            self.get_logger().info(f"transfer to {new.chart} (y {new.y_left:.4f}, "
-                                   f"{new.y_right:.4f} m)")
+            self.get_logger().info(f"transfer to {new.chart} (contacts at y = {new.y_left:.4f}"
+                                   f", {new.y_right:.4f} m, P={self.model.pose})")
         qs = np.array([q_from_joint_angles(self.model, th, self.loop_tolerance)
                        for th in seg.positions])
         # continuous through the +-pi seam, starting next to where the robot is

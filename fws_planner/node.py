@@ -79,6 +79,7 @@ from fws_planner.stance import (
     chain,
     derive_stance,
     joint_angles,
+    pose_from_joint_angles,
     q_from_reading,
 )
 from fws_planner.tree import MAX_DEPTH
@@ -130,7 +131,8 @@ ROBOT_DOC = {
 #: Other parameters: name -> (default, description).
 NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
     "limbs": (["limb1", "limb2", "limb3"], "names of the robot's limbs (stance joint_names)"),
-    "pose": (1, "pose P of the right limb: 1 elbow-down, 2 elbow-up"),
+    "pose": (1, "pose P of the right limb (1 elbow-down, 2 elbow-up) assumed for a new "
+                "stance until joint_states show it"),
     "left_elbow": ("down", "branch of the left limb for body-position goals: down or up"),
     "depth": (6, "finest level of the FW's 2^n-tree"),
     "test": ("default", "force cell test: default (rigorous) or paper"),
@@ -149,12 +151,16 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
     "cache.capacity": (16, "FWs kept in memory (LRU)"),
     "cache.directory": ("~/.cache/fws_planner", "directory of the disk cache ('' = none)"),
     "climb.depth": (0, "tree depth of the FWs of a climb (0 = depth)"),
+    "climb.foothold_spacing": (0.05, "distance between candidate foothold heights (m)"),
+    "climb.resolution": (0.01, "body-space raster of the transfer regions (m)"),
+    "climb.min_margin": (0.5, "min(d*)/W a transfer needs for a higher foothold to win (-)"),
 }
 
 _INT_RANGES = {"pose": (1, 2), "depth": (0, MAX_DEPTH), "verify_samples": (1, 1000),
                "cache.capacity": (1, 1024), "climb.depth": (0, MAX_DEPTH)}
 _POSITIVE = ("build_timeout", "map_resolution", "body_speed", "joint_speed", "spacing",
-             "wall_tolerance", "loop_tolerance", "diagnostics_period")
+             "wall_tolerance", "loop_tolerance", "diagnostics_period",
+             "climb.foothold_spacing", "climb.resolution")
 _CHOICES = {"left_elbow": ("down", "up"), "test": ("default", "paper"),
             "weight": planner.WEIGHTS}
 
@@ -183,6 +189,9 @@ class Settings:
     cache_capacity: int
     cache_directory: str
     climb_depth: int
+    climb_foothold_spacing: float
+    climb_resolution: float
+    climb_min_margin: float
 
     @property
     def fw_key(self) -> tuple:
@@ -216,6 +225,8 @@ def settings_from(values: Mapping[str, Any]) -> Settings:
         v = float(values[name])
         if not (math.isfinite(v) and v > 0):
             raise ParameterError(name, v, "must be a positive finite number")
+    if not math.isfinite(float(values["climb.min_margin"])):
+        raise ParameterError("climb.min_margin", values["climb.min_margin"], "must be finite")
     for name in ("alpha", "transfer_duration"):
         v = float(values[name])
         if not (math.isfinite(v) and v >= 0):
@@ -243,6 +254,9 @@ def settings_from(values: Mapping[str, Any]) -> Settings:
         cache_capacity=int(values["cache.capacity"]),
         cache_directory=str(values["cache.directory"]),
         climb_depth=int(values["climb.depth"]),
+        climb_foothold_spacing=float(values["climb.foothold_spacing"]),
+        climb_resolution=float(values["climb.resolution"]),
+        climb_min_margin=float(values["climb.min_margin"]),
     )
 
 
@@ -272,11 +286,13 @@ def normalise_load(load: tuple[float, float, float] | None, W: float):
 # ----------------------------------------------------------------- build jobs
 @dataclass(frozen=True)
 class Job:
-    """One FW to build: the stance, the load (None = weight) and the settings."""
+    """One FW to build: the stance, the load (None = weight), the right limb's pose and the
+    settings."""
 
     generation: int
     stance: Stance
     load: tuple[float, float, float] | None
+    pose: int
     settings: Settings
 
     def params(self) -> ClimberParams:
@@ -284,7 +300,7 @@ class Job:
         return replace(p, load=self.load) if self.load is not None else p
 
     def model(self) -> PlanarClimber:
-        return PlanarClimber(self.params(), pose=self.settings.pose)
+        return PlanarClimber(self.params(), pose=self.pose)
 
 
 @dataclass(frozen=True)
@@ -349,10 +365,13 @@ class Builder:
             self._job = job
             self._cv.notify()
 
-    def stop(self) -> None:
+    def stop(self, timeout: float = 0.5) -> None:
+        """Stop after the current job (waiting for it up to ``timeout`` s)."""
         with self._cv:
             self._stop = True
             self._cv.notify()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout)
 
     def _run(self) -> None:
         while True:
@@ -365,6 +384,8 @@ class Builder:
                 self.busy = True
             try:
                 self._work(job)
+            except Exception:  # the work reports its own errors; the thread must live on
+                pass
             finally:
                 self.busy = False
 
@@ -402,6 +423,8 @@ class PlannerNode(Node):
         self._load: tuple[float, float, float] | None = None
         self._good_load: tuple[float, float, float] | None = None
         self._joint: JointReading | None = None
+        self._pose = self.settings.pose
+        self._climb_poses: dict[tuple, int] = {}
         self._generation = 0
         self._active: Active | None = None
         self._build_error: tuple[int, str] | None = None
@@ -447,8 +470,10 @@ class PlannerNode(Node):
 
     # ------------------------------------------------------------- parameters
     def _declare(self) -> None:
+        shipped = config_defaults(NODE_NAME)
         for key, default in ROBOT_DEFAULTS.items():
-            self.declare_parameter(f"robot.{key}", default,
+            name = f"robot.{key}"
+            self.declare_parameter(name, typed_like(shipped.get(name, default), default),
                                    ParameterDescriptor(description=ROBOT_DOC[key]))
         for name, (default, doc) in NODE_DEFAULTS.items():
             d = ParameterDescriptor(description=doc)
@@ -459,7 +484,7 @@ class PlannerNode(Node):
                 d.floating_point_range = [FloatingPointRange(from_value=1e-9, to_value=1e9)]
             if name in _CHOICES:
                 d.additional_constraints = f"one of {list(_CHOICES[name])}"
-            self.declare_parameter(name, default, d)
+            self.declare_parameter(name, typed_like(shipped.get(name, default), default), d)
 
     def _values(self, changed: Sequence[Parameter] = ()) -> dict[str, Any]:
         values = {name: self.get_parameter(name).value for name in default_values()}
@@ -546,6 +571,7 @@ class PlannerNode(Node):
             if stance.same_as(self._stance):
                 return
             self._stance = stance
+            self._pose = self._climb_poses.get(_stance_key(stance), self.settings.pose)
             self._request_build_locked(
                 f"stance {stance.chart} ({stance.left} at y={stance.y_left:.4f} m, "
                 f"{stance.right} at y={stance.y_right:.4f} m, h={stance.h:.4f} m)")
@@ -569,6 +595,18 @@ class PlannerNode(Node):
         with self._cv:
             self._joint = reading
             self._cv.notify_all()
+            stance = self._stance
+        if stance is None or not all(n in reading.names for n in stance.joint_names):
+            return
+        # the right limb's pose is a fact the joints show: a FW of the other pose is wrong
+        model = PlanarClimber(stance.params_for(self.settings.robot), pose=self._pose)
+        th = [reading.value(n) for n in stance.joint_names]
+        pose = pose_from_joint_angles(model, th, self.settings.loop_tolerance)
+        with self._cv:
+            if pose is not None and pose != self._pose and stance is self._stance:
+                self._pose = pose
+                self._request_build_locked(f"joint_states show the right limb of "
+                                           f"{stance.chart} in pose P={pose}")
 
     # ------------------------------------------------------------- building
     def _request_build_locked(self, why: str) -> None:
@@ -576,8 +614,8 @@ class PlannerNode(Node):
             return
         self._generation += 1
         self._active = None
-        job = Job(self._generation, self._stance, self._load, self.settings)
-        self.say("info", f"{why}: building FW (depth {job.settings.depth})")
+        job = Job(self._generation, self._stance, self._load, self._pose, self.settings)
+        self.say("info", f"{why}: building FW (P={job.pose}, depth {job.settings.depth})")
         self._builder.submit(job)
 
     def _build(self, job: Job) -> None:
@@ -614,12 +652,18 @@ class PlannerNode(Node):
             self.counters["builds"] += 1
             self.counters["cache_hits" if active.hit else "cache_misses"] += 1
             self.last_build_seconds = active.seconds
+            bad_load = active.feasible == 0 and not _same_load(job.load, self._good_load)
             if job.generation != self._generation or self._closing:
                 self.counters["stale_dropped"] += 1
                 self.say("info", f"stale FW build for {job.stance.chart} dropped (a newer "
                                  "stance, load or parameter arrived)")
+                if bad_load:  # superseded, but say what it showed
+                    self.counters["inputs_refused"] += 1
+                    self.last_failure = (f"load {_load_text(job.load, W)} makes every "
+                                         f"configuration of {job.stance.chart} infeasible")
+                    self.say("warn", f"load refused: {self.last_failure} (already superseded)")
                 return
-            if active.feasible == 0 and not _same_load(job.load, self._good_load):
+            if bad_load:
                 self._load = self._good_load
                 self.counters["inputs_refused"] += 1
                 self.last_failure = (f"load {_load_text(job.load, W)} makes every "
@@ -639,9 +683,20 @@ class PlannerNode(Node):
                          f"{c.get('infeasible', 0)} infeasible, {c.get('mixed', 0)} mixed cells, "
                          f"{'cache hit' if active.hit else 'built'} in {active.seconds:.3f} s"
                          f"{note}")
-        self.pub_map.publish(occupancy_to_msg(active.grid, self._header()))
+        self.publish(self.pub_map, lambda: occupancy_to_msg(active.grid, self._header()))
         self.publish_diagnostics()
-        self.pub_markers.publish(markers_to_msg(self._scene(active, cells=True), self._header()))
+        self.publish(self.pub_markers,
+                     lambda: markers_to_msg(self._scene(active, cells=True), self._header()))
+
+    def publish(self, pub, make: Callable[[], Any]) -> None:
+        """Publish ``make()`` unless the node is closing (builder thread, shutdown)."""
+        if self._closing:
+            return
+        try:
+            pub.publish(make())
+        except Exception as exc:
+            if not self._closing:
+                self.bug(f"publishing on {pub.topic_name}", exc)
 
     def wait_active(self, timeout: float | None = None) -> Active:
         """The FW of the current stance and load, waiting for a build up to ``timeout``."""
@@ -724,8 +779,6 @@ class PlannerNode(Node):
 
     def plan_climb(self, request: PlanRequest) -> ChartPath:
         """A multi-stance plan to a body goal above the current stance (raises FwsError)."""
-        from fws_planner import node_climb
-
         active = self.wait_active()
         deadline = time.monotonic() + self.settings.build_timeout
         if not request.goal.is_world:
@@ -733,14 +786,21 @@ class PlannerNode(Node):
                              f"{request.goal.frame!r}")
         start = (self._current_q(active, deadline) if request.start is None
                  else self._endpoint_q(active, request.start, "start"))
-        cp, models = node_climb.climb_path(active, start, request, self.settings, self._cache)
-        for (first, last), model in zip(cp.segments(), models):
+        cp, parts = climb_path(active, start, request.goal, request.tolerance, self.settings,
+                               self._cache)
+        for (first, last), (stance, model) in zip(cp.segments(), parts):
             qs = np.array([p.q for p in cp.points[first:last + 1]], dtype=float)
-            self._verify(model, _unwrap(qs), cp.points[first].chart)
+            self._verify(model, _unwrap(qs), stance.chart)
+        for k, i in enumerate(cp.transfers()):  # both sides of each transfer, afresh
+            for side, (_st, model) in ((cp.points[i], parts[k]), (cp.points[i + 1], parts[k + 1])):
+                self._verify(model, np.array([side.q]), side.chart)
         gaps = transfer_gaps(cp)
         if gaps and max(gaps) > 1e-6:
             raise _VerificationError(f"climb transfers are inconsistent (body jumps "
                                      f"{max(gaps):.3g} m)")
+        with self._cv:
+            for stance, model in parts:
+                self._climb_poses[_stance_key(stance)] = model.pose
         return cp
 
     def _serve(self, what: str, fn: Callable[[PlanRequest], ChartPath], req, resp):
@@ -841,7 +901,8 @@ class PlannerNode(Node):
 
     @guarded("diagnostics")
     def publish_diagnostics(self) -> None:
-        self.pub_diagnostics.publish(diagnostics_to_msg(self.diagnostics(), self._header()))
+        self.publish(self.pub_diagnostics,
+                     lambda: diagnostics_to_msg(self.diagnostics(), self._header()))
 
     def _header(self) -> Header:
         h = Header()
@@ -859,6 +920,10 @@ class PlannerNode(Node):
 
 class _VerificationError(Exception):
     """A plan that fails its own re-verification: never sent, logged as a bug."""
+
+
+def _stance_key(s: Stance) -> tuple:
+    return (s.left, s.right, round(s.y_left, 4), round(s.y_right, 4))
 
 
 def _same_load(a, b) -> bool:
@@ -899,30 +964,115 @@ def segment_of(stance: Stance, model, waypoints) -> Segment:
     return Segment(stance.chart, samples, stance.joint_names)
 
 
+def climb_path(active: Active, start_q, goal: Endpoint, tolerance: float, settings: Settings,
+               cache) -> tuple[ChartPath, list[tuple[Stance, PlanarClimber]]]:
+    """The plan of a climb from ``start_q`` in the active stance to the body ``goal`` (world):
+    :func:`fws_planner.gait.plan_climb` from the current body position (its limbs renamed:
+    its first left limb is the current left limb, its first right limb the current right
+    limb, its third limb the first other limb of ``settings.limbs``; its heights shifted
+    by the current left contact's), then a last leg to the goal in the final stance."""
+    from fws_planner import gait
+
+    st, model = active.stance, active.model
+    start_q = np.asarray(start_q, dtype=float)
+    body0 = st.to_world(model.body_position(start_q))
+    climb = float(goal.y - body0[1])
+    if climb <= 0:
+        raise InputError(f"plan_climb goes up: the goal y = {goal.y:g} m is not above the body "
+                         f"(y = {body0[1]:.4f} m); use ~/plan")
+    others = [n for n in settings.limbs if n not in (st.left, st.right)]
+    if not others:
+        raise InputError(f"a climb needs a third limb; limbs are {list(settings.limbs)}")
+    names = dict(zip(gait.LIMBS, (st.left, st.right, others[0])))
+    g = gait.plan_climb(
+        active.job.params(), climb, depth=settings.climb_depth or settings.depth,
+        spacing=settings.spacing, foothold_spacing=settings.climb_foothold_spacing,
+        cache=cache, start_body=(float(body0[0]), float(body0[1] - st.y_left)),
+        weight=settings.weight, alpha=settings.alpha, pose=model.pose,
+        resolution=settings.climb_resolution, min_margin=settings.climb_min_margin)
+    segments, parts = [], []
+    for k, (seg, gst) in enumerate(zip(g.segments, g.stances)):
+        stance = Stance(names[gst.left_limb], names[gst.right_limb], gst.left_y + st.y_left,
+                        gst.right_y + st.y_left)
+        fw = g.fws[seg.stance]
+        waypoints = list(seg.path.waypoints)
+        shifted = [replace(w, body=(w.body[0], w.body[1] + st.y_left)) for w in waypoints]
+        if k == 0 and _angle_gap(waypoints[0].q, start_q) > 1e-6:  # the gait chose its start
+            head = planner.plan(fw, start_q, waypoints[0].q, weight=settings.weight,
+                                alpha=settings.alpha, spacing=settings.spacing,
+                                y_offset=stance.y_left)
+            shifted = list(head.waypoints[:-1]) + shifted
+        if k == len(g.segments) - 1:
+            gq = planner.resolve_body(fw, (goal.x, goal.y), settings.left_elbow,
+                                      y_offset=stance.y_left)
+            tail = planner.plan(fw, waypoints[-1].q, gq, weight=settings.weight,
+                                alpha=settings.alpha, spacing=settings.spacing,
+                                tolerance=float(tolerance), y_offset=stance.y_left)
+            shifted += list(tail.waypoints[1:])
+        segments.append(segment_of(stance, fw.model, shifted))
+        parts.append((stance, fw.model))
+    return assemble(segments, settings.law), parts
+
+
+def _angle_gap(a, b) -> float:
+    d = (np.asarray(a, float) - np.asarray(b, float) + np.pi) % (2 * np.pi) - np.pi
+    return float(np.max(np.abs(d)))
+
+
 # ----------------------------------------------------------------- main
-def default_params_file() -> str | None:
+def config_defaults(node_name: str, path: str | FsPath | None = None) -> dict[str, Any]:
+    """Parameter values for ``node_name`` in config/fws_planner.yaml (its ``/**`` section,
+    then its own), flattened to dotted names; {} if the file is missing.
+
+    They become the declared defaults, so that ``--ros-args -p`` and a user's own
+    ``--params-file`` still override them (rcl lets a node-specific file entry beat a
+    ``-p`` override, so the shipped file must not be passed as an argument).
+    """
+    import yaml
+
     try:
-        f = config_dir() / CONFIG_FILE
-    except FileNotFoundError:
-        return None
-    return str(f) if f.is_file() else None
+        f = FsPath(path) if path is not None else config_dir() / CONFIG_FILE
+        doc = yaml.safe_load(f.read_text()) if f.is_file() else None
+    except (OSError, FileNotFoundError, yaml.YAMLError):
+        return {}
+    if not isinstance(doc, dict):
+        return {}
+    out: dict[str, Any] = {}
+    for section in ("/**", node_name, f"/{node_name}"):
+        params = (doc.get(section) or {}).get("ros__parameters") or {}
+        out.update(_flatten(params))
+    return out
 
 
-def ros_args_with_defaults(argv: Sequence[str]) -> list[str]:
-    """argv with ``--ros-args --params-file config/fws_planner.yaml`` in front of the user's
-    own ROS arguments (which therefore win)."""
-    argv = list(argv)
-    f = default_params_file()
-    if f is None:
-        return argv
-    return [argv[0] if argv else NODE_NAME, "--ros-args", "--params-file", f, "--",
-            *argv[1:]]
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def typed_like(value: Any, builtin: Any) -> Any:
+    """``value`` (from YAML) in the type of the built-in default (so 0 stays a double)."""
+    if isinstance(builtin, bool):
+        return bool(value)
+    if isinstance(builtin, float):
+        return float(value)
+    if isinstance(builtin, int):
+        return int(value)
+    if isinstance(builtin, str):
+        return str(value)
+    if isinstance(builtin, list) and isinstance(value, list) and builtin:
+        return [typed_like(v, builtin[0]) for v in value]
+    return value
 
 
 def spin_main(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
               threads: int = 6) -> int:
     """init, spin ``make_node()`` on a multi-threaded executor until SIGINT/SIGTERM, clean up."""
-    rclpy.init(args=ros_args_with_defaults(sys.argv if argv is None else argv))
+    rclpy.init(args=list(sys.argv if argv is None else argv))
     node = None
     code = 0
     executor = MultiThreadedExecutor(num_threads=threads)

@@ -235,14 +235,9 @@ def _loop_vector(th: np.ndarray, a: float, b: float) -> np.ndarray:
     return np.stack([vx, vy], axis=-1)
 
 
-def q_from_joint_angles(model, th: Sequence[float], tolerance: float = 1e-3) -> np.ndarray:
-    """Joint coordinates q (rad) of the configuration with joint angles ``th`` (rad).
-
-    Raises InputError if the angles do not close the loop between the two contacts
-    within ``tolerance`` (m), or put limb 2's knee on the other side than the model's
-    pose P (the node plans one pose).
-    """
-    th = np.asarray(th, dtype=float)
+def _chain_from_angles(model, th: np.ndarray, tolerance: float):
+    """q and limb 2's knee (from the angles) of joint angles th; InputError if the loop does
+    not close within ``tolerance`` (m)."""
     if th.shape != (3,) or not np.all(np.isfinite(th)):
         raise InputError(f"need three finite joint angles, got {th.tolist()}")
     p = model.params
@@ -254,13 +249,60 @@ def q_from_joint_angles(model, th: Sequence[float], tolerance: float = 1e-3) -> 
                          f"between the contacts (off by {residual:.4g} m)")
     q2 = math.atan2(p.h, p.L) - math.atan2(v[1], v[0])
     q = kin.wrap_angle(np.array([q2 - th[0], q2]))
-    _j1, X2, J3 = model.points(q)
-    knee = (float(X2[0]) + p.b * math.cos(q2 + th[1]), float(X2[1]) + p.b * math.sin(q2 + th[1]))
-    off = math.hypot(knee[0] - float(J3[0]), knee[1] - float(J3[1]))
-    if not math.isfinite(off) or off > max(tolerance, 1e-6) * 10:
+    x2 = model.body_position(q)
+    knee = (float(x2[0]) + p.b * math.cos(q2 + th[1]), float(x2[1]) + p.b * math.sin(q2 + th[1]))
+    return q, x2, knee
+
+
+def _knee_offsets(model, x2, knee) -> dict[int, float]:
+    p = model.params
+    out = {}
+    for pose, sigma in kin.POSE_SIGMA.items():
+        with np.errstate(invalid="ignore"):
+            j3 = kin.limb2_knee((float(x2[0]), float(x2[1])), (p.L, p.h), p.a, p.b, sigma)
+        out[pose] = math.hypot(knee[0] - float(j3[0]), knee[1] - float(j3[1]))
+    return out
+
+
+def q_from_joint_angles(model, th: Sequence[float], tolerance: float = 1e-3) -> np.ndarray:
+    """Joint coordinates q (rad) of the configuration with joint angles ``th`` (rad).
+
+    Raises InputError if the angles do not close the loop between the two contacts
+    within ``tolerance`` (m), or put limb 2's knee on the other side than the model's
+    pose P (the FW is built for one pose).
+    """
+    th = np.asarray(th, dtype=float)
+    q, x2, knee = _chain_from_angles(model, th, tolerance)
+    off = _knee_offsets(model, x2, knee)
+    mine = off[model.pose]
+    if not math.isfinite(mine) or mine > 10 * max(tolerance, 1e-6):
         raise InputError(f"joint angles {np.round(th, 4).tolist()} put limb 2 in the other "
                          f"pose than P={model.pose}")
     return q
+
+
+def pose_from_joint_angles(model, th: Sequence[float], tolerance: float = 1e-3) -> int | None:
+    """The pose P (1 or 2) of limb 2 that joint angles ``th`` show, or None when the loop
+    does not close or limb 2 is too close to straight to tell (knees within ``tolerance``).
+
+    >>> from fws_planner.climber import PlanarClimber
+    >>> from fws_planner.params import ClimberParams
+    >>> m1 = PlanarClimber(ClimberParams.from_name("table1"), pose=1)
+    >>> m2 = PlanarClimber(ClimberParams.from_name("table1"), pose=2)
+    >>> q = np.array([0.2, 1.4])
+    >>> th2 = joint_angles(m2, q)
+    >>> pose_from_joint_angles(m1, th2), pose_from_joint_angles(m1, joint_angles(m1, q))
+    (2, 1)
+    """
+    try:
+        _q, x2, knee = _chain_from_angles(model, np.asarray(th, dtype=float), tolerance)
+    except InputError:
+        return None
+    off = _knee_offsets(model, x2, knee)
+    if not all(math.isfinite(v) for v in off.values()) or abs(off[1] - off[2]) < tolerance:
+        return None
+    best = min(off, key=off.get)
+    return best if off[best] <= 10 * max(tolerance, 1e-6) else None
 
 
 @dataclass(frozen=True)
