@@ -75,21 +75,22 @@ def bench_plan(repeats: int, n_random: int) -> dict:
               "feasible_cells": int((fw.label == FEASIBLE).sum()),
               "edges": search_graph(fw).number_of_edges()}
     for weight in ("distance", "margin"):
-        times, lengths = [], []
+        times, cpu = [], []
         for _name, a, b in pairs(fw, n_random):
-            plan(fw, a, b, weight=weight)  # warm the per-FW helpers once
+            try:
+                plan(fw, a, b, weight=weight)  # warm the per-FW helpers once
+            except PlanningError:
+                continue
             for _ in range(repeats):
-                t = time.perf_counter()
-                try:
-                    p = plan(fw, a, b, weight=weight)
-                except PlanningError:
-                    continue
+                t, c = time.perf_counter(), time.process_time()
+                plan(fw, a, b, weight=weight)
                 times.append(time.perf_counter() - t)
-                lengths.append(p.length_body)
+                cpu.append(time.process_time() - c)
         ab = plan(fw, *pairs(fw, 0)[0][1:], weight=weight)
         result[weight] = {
             "median_ms": 1e3 * statistics.median(times), "p90_ms":
             1e3 * float(np.percentile(times, 90)), "max_ms": 1e3 * max(times),
+            "cpu_median_ms": 1e3 * statistics.median(cpu),
             "plans": len(times), "A_B_length_m": ab.length_body,
             "A_B_min_d_star_over_W": ab.min_d_star / 300.0,
         }
@@ -98,22 +99,26 @@ def bench_plan(repeats: int, n_random: int) -> dict:
 
 def bench_climb(repeats: int, climb: float = 2.0) -> dict:
     params = ClimberParams.from_name("table3")
-    cold, warm = [], []
+    cold, warm, cold_cpu, warm_cpu = [], [], [], []
     gait = None
     for _ in range(repeats):
         cache = FwCache(capacity=32)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         gait = plan_climb(params, climb, depth=7, cache=cache)
         cold.append(time.perf_counter() - t)
+        cold_cpu.append(time.process_time() - c)
         for _ in range(2):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             plan_climb(params, climb, depth=7, cache=cache)
             warm.append(time.perf_counter() - t)
+            warm_cpu.append(time.process_time() - c)
     return {
         "climb_m": climb, "climbed_m": gait.climbed, "stances": len(gait.stances),
         "fw_builds_cold": gait.stats["fw_builds"], "distinct_fws": gait.stats["distinct_fws"],
         "cold_median_s": statistics.median(cold), "cold_max_s": max(cold),
         "warm_median_s": statistics.median(warm), "warm_max_s": max(warm),
+        "cold_cpu_median_s": statistics.median(cold_cpu),
+        "warm_cpu_median_s": statistics.median(warm_cpu),
         "build_seconds_cold": cache.stats.build_seconds / max(1, cache.stats.builds)
         * gait.stats["fw_builds"],
     }
@@ -133,18 +138,23 @@ def main(argv=None) -> int:
     c = bench_climb(args.climb_repeats)
     rows = [
         ("plan, table2 depth 7, cached FW, distance", f"{p['distance']['median_ms']:.1f} ms",
-         f"p90 {p['distance']['p90_ms']:.1f} ms", "< 20 ms"),
+         f"{p['distance']['cpu_median_ms']:.1f} ms", f"p90 {p['distance']['p90_ms']:.1f} ms",
+         "< 20 ms"),
         ("plan, table2 depth 7, cached FW, margin", f"{p['margin']['median_ms']:.1f} ms",
-         f"p90 {p['margin']['p90_ms']:.1f} ms", "< 20 ms"),
+         f"{p['margin']['cpu_median_ms']:.1f} ms", f"p90 {p['margin']['p90_ms']:.1f} ms",
+         "< 20 ms"),
         ("2 m climb, table3 depth 7, cold cache", f"{c['cold_median_s']:.2f} s",
+         f"{c['cold_cpu_median_s']:.2f} s",
          f"max {c['cold_max_s']:.2f} s, {c['fw_builds_cold']} FW builds", "< 5 s"),
         ("2 m climb, table3 depth 7, warm cache", f"{c['warm_median_s']:.3f} s",
-         f"max {c['warm_max_s']:.3f} s", "< 0.5 s"),
+         f"{c['warm_cpu_median_s']:.3f} s", f"max {c['warm_max_s']:.3f} s", "< 0.5 s"),
     ]
     w = max(len(r[0]) for r in rows)
-    print(f"{'measure'.ljust(w)}  {'median':>9}  {'spread':<34} target")
+    print(f"{'measure'.ljust(w)}  {'wall':>9}  {'cpu':>9}  {'spread':<30} target")
     for r in rows:
-        print(f"{r[0].ljust(w)}  {r[1]:>9}  {r[2]:<34} {r[3]}")
+        print(f"{r[0].ljust(w)}  {r[1]:>9}  {r[2]:>9}  {r[3]:<30} {r[4]}")
+    print("(wall = median wall time; cpu = median CPU time of this process: the two differ "
+          "when other processes share the cores)")
     print(f"(FW build {p['fw_build_s'] * 1e3:.0f} ms, search graph {p['graph_build_s'] * 1e3:.0f}"
           f" ms for {p['feasible_cells']} feasible cells / {p['edges']} edges; A->B: distance "
           f"{p['distance']['A_B_length_m']:.2f} m, margin {p['margin']['A_B_length_m']:.2f} m; "
