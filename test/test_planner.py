@@ -340,7 +340,7 @@ def test_cli_plan_requires_out(capsys):
     assert "--out" in _one_line_error(capsys)
 
 
-def test_cli_plan_unconnected_goal_subprocess(tmp_path):
+def test_cli_plan_refusal_in_a_subprocess_has_no_traceback(tmp_path):
     import subprocess
     import sys
 
