@@ -298,6 +298,14 @@ def demo(out_dir: Path) -> list[str]:
     p2 = ClimberParams.from_name("table2")
     fw, _ = cache.get_or_build(PlanarClimber(p2, pose=1), 7)
     a, b = resolve_body(fw, DEMO_A), resolve_body(fw, DEMO_B)
+    from fws_planner.graph import components, search_graph
+
+    t0 = time.perf_counter()
+    graph = search_graph(fw)
+    components(fw)
+    lines.append(f"Table 2 FW (depth 7) {fw.stats.seconds:.2f} s, search graph "
+                 f"{graph.number_of_nodes()} cells / {graph.number_of_edges()} edges "
+                 f"{(time.perf_counter() - t0) * 1e3:.0f} ms")
     paths = {}
     for weight in ("distance", "margin"):
         t0 = time.perf_counter()
