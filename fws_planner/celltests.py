@@ -84,19 +84,32 @@ def force_test(model, lo: np.ndarray, hi: np.ndarray, split: int = 1) -> np.ndar
         )
         return _label((sub == FEASIBLE).all(axis=1), (sub == INFEASIBLE).all(axis=1))
     G, R = model.rows_box(lo, hi)
+    labels = _decide(G, R, R / G)
+    if hasattr(model, "ratio_box"):
+        # tighter mean-value enclosure of R/G, computed only where the plain one left the
+        # box undecided (it costs a few times more)
+        und = np.nonzero(labels == MIXED)[0]
+        if und.size:
+            Gu = Interval(G.lo[und], G.hi[und])
+            Ru = Interval(R.lo[und], R.hi[und])
+            plain = Ru / Gu
+            mv = model.ratio_box(lo[und], hi[und])
+            ratio = Interval(
+                np.where(np.isnan(mv.lo), plain.lo, np.maximum(plain.lo, mv.lo)),
+                np.where(np.isnan(mv.hi), plain.hi, np.minimum(plain.hi, mv.hi)),
+            )
+            labels[und] = _decide(Gu, Ru, ratio)
+    return labels
+
+
+def _decide(G: Interval, R: Interval, ratio: Interval) -> np.ndarray:
+    """Labels from row enclosures G, R and an enclosure of R/G (used on sign-definite rows)."""
     eps = margin.G_EPS
     valid = np.isfinite(G.lo) & np.isfinite(G.hi) & ~np.isnan(R.lo) & ~np.isnan(R.hi)
     pos = valid & (G.lo > eps)
     neg = valid & (G.hi < -eps)
     zero = valid & (G.lo >= -eps) & (G.hi <= eps)
     straddle = valid & ~pos & ~neg & ~zero
-
-    ratio = R / G  # meaningful on pos and neg rows
-    if hasattr(model, "ratio_box"):  # tighter mean-value enclosure where the model has one
-        mv = model.ratio_box(lo, hi)
-        lo_r = np.where(np.isnan(mv.lo), ratio.lo, np.maximum(ratio.lo, mv.lo))
-        hi_r = np.where(np.isnan(mv.hi), ratio.hi, np.minimum(ratio.hi, mv.hi))
-        ratio = Interval(lo_r, hi_r)
     inf = np.inf
     # --- proving feasibility: an interval of lam common to every q in the box
     up_inf = np.where(pos, ratio.lo, inf)
