@@ -37,6 +37,11 @@ fws_planner:
     cache:
       capacity: 16
       directory: ~/.cache/fws_planner
+    climb:
+      depth: 0              # 0: the same depth as above
+      foothold_spacing: 0.05
+      resolution: 0.01
+      min_margin: 0.5
 
 fws_mock_climber:
   ros__parameters:

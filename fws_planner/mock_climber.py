@@ -187,8 +187,10 @@ class MockClimber(Node):
     def _begin(self, m: Motion) -> None:
         seg = m.segment
         left, right = parse_chart(seg.chart)
+        transfer = None
         if seg.chart != self.stance.chart:
             here = chain(self.model, self.stance, self.q)
+            transfer = here.body
             new = stance_after_transfer(self.stance, here, left, right, seg.positions[0],
                                         self.robot.a, self.robot.b, self.robot.L,
                                         self.wall_tolerance)
@@ -201,9 +203,14 @@ class MockClimber(Node):
                                    f", {new.y_right:.4f} m, P={self.model.pose})")
         qs = np.array([q_from_joint_angles(self.model, th, self.loop_tolerance)
                        for th in seg.positions])
-        # continuous through the +-pi seam, starting next to where the robot is
-        qs = np.unwrap(qs, axis=0)
-        qs += np.round((self.q - qs[0]) / (2 * np.pi)) * 2 * np.pi
+        qs = np.unwrap(qs, axis=0)  # continuous through the +-pi seam
+        if transfer is not None:  # the same body position, now written in the new chart
+            moved = float(np.hypot(*(self.stance.to_world(self.model.body_position(qs[0]))
+                                     - transfer)))
+            if moved > 1e-3:
+                self.get_logger().warning(f"transfer moves the body by {moved:.4f} m")
+            self.q = wrap_angle(qs[0])
+        qs += np.round((self.q - qs[0]) / (2 * np.pi)) * 2 * np.pi  # start next to here
         jump = float(np.max(np.abs(qs[0] - self.q)))
         if jump > 0.05:
             self.get_logger().warning(f"trajectory starts {jump:.3f} rad from where I am")

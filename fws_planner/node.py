@@ -496,7 +496,7 @@ class PlannerNode(Node):
     def _validate_parameters(self, params: list[Parameter]) -> SetParametersResult:
         try:
             settings_from(self._values(params))
-        except (FwsError, ValueError, TypeError) as exc:
+        except Exception as exc:  # ParameterError, or anything else a value can cause
             self.say("warn", f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
@@ -801,6 +801,8 @@ class PlannerNode(Node):
         with self._cv:
             for stance, model in parts:
                 self._climb_poses[_stance_key(stance)] = model.pose
+            while len(self._climb_poses) > 256:  # bounded: the oldest go first
+                self._climb_poses.pop(next(iter(self._climb_poses)))
         return cp
 
     def _serve(self, what: str, fn: Callable[[PlanRequest], ChartPath], req, resp):
@@ -939,13 +941,16 @@ def _load_text(load, W: float) -> str:
 
 
 def _prewarm(fw) -> None:
-    """Build the FW's search graph now (in the builder thread), not in the first request."""
+    """Build the FW's lazy parts now, in the builder thread, before any request can touch
+    them: the point locator (ForceWorkspace.locate fills it on first use, unguarded, so
+    concurrent first calls could see it half-built) and the search graph."""
+    fw.locate(fw.centres[:1])
     try:
         from fws_planner import graph
 
         graph.search_graph(fw)
         graph.components(fw)
-    except Exception:
+    except Exception:  # planning builds them itself if this fails
         pass
 
 
