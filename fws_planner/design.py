@@ -79,6 +79,13 @@ DIM_KEYS = ("W", "a", "b", "L", "h", "mu_left", "mu_right", "mu", "tau_max", "ta
 #: Every key a design point may set.
 DESIGN_KEYS = tuple(dict.fromkeys(ND_KEYS + DIM_KEYS))
 
+#: Measures a design chart can show, with their axis labels.
+CHART_MEASURES = {
+    "feasible_fraction": "feasible fraction of the reachable lens (-)",
+    "vertical_reach": "vertical reach in one feasible component (m)",
+    "feasible_area": "feasible area (m^2)",
+}
+
 #: Raster cells per wall separation L of the default body-space resolution.
 CELLS_PER_L = 150
 #: Default smallest counted component: a square of side L / this.

@@ -36,16 +36,11 @@ import numpy as np
 from fws_planner import design
 from fws_planner.bodyspace import body_map
 from fws_planner.climber import PlanarClimber
+from fws_planner.design import CHART_MEASURES
 from fws_planner.figures import legend_handles, plot_body_space
 from fws_planner.params import ClimberParams
 from fws_planner.tree import build_force_workspace
 
-#: Measures a design chart can show, with their axis labels.
-CHART_MEASURES = {
-    "feasible_fraction": "feasible fraction of the reachable lens (-)",
-    "vertical_reach": "vertical reach in one feasible component (m)",
-    "feasible_area": "feasible area (m^2)",
-}
 #: Values of Figure 9 (the source paper): i_nd at a_nd = b_nd = 0.5, h = 0.
 FIG9_I_ND = (0.411, 0.499, 0.587, 0.675)
 #: Smallest obstacle labelled, as a fraction of the lens area.

@@ -24,8 +24,7 @@ MAX_MULTIPLES = 12
 
 def add_parser(sub) -> None:
     from fws_planner.cli import add_robot_args
-    from fws_planner.design import DESIGN_KEYS
-    from fws_planner.design_figures import CHART_MEASURES
+    from fws_planner.design import CHART_MEASURES, DESIGN_KEYS
 
     p = sub.add_parser("sweep", help="design study: FW measures over a grid of designs",
                        description="Build one FW per design point and measure it in body "
