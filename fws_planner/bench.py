@@ -948,8 +948,14 @@ def machine_info() -> dict[str, Any]:
         nproc = os.cpu_count()
     import scipy
 
+    try:
+        here = os.path.dirname(os.path.abspath(__file__))
+        commit = subprocess.run(["git", "-C", here, "describe", "--always", "--dirty"],
+                                capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
     return {
-        "nproc": nproc, "cpu": cpu, "python": platform.python_version(),
+        "nproc": nproc, "cpu": cpu, "python": platform.python_version(), "git": commit or None,
         "numpy": np.__version__, "scipy": scipy.__version__,
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "loadavg_start": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
@@ -1232,6 +1238,68 @@ def format_report(rep: BenchReport) -> str:
     return "\n".join(parts)
 
 
+def markdown_tables(doc: dict[str, Any]) -> str:
+    """Markdown tables of a ``fws bench --json`` document (for the README).
+
+    >>> print(markdown_tables({"machine": {"nproc": 2, "cpu": "x", "date": "d"}, "build": [],
+    ...                        "summary": {"depth": 8}}).splitlines()[0])
+    Measured on 2 cores (x), d.
+    """
+    m = doc.get("machine", {})
+    out = [f"Measured on {m.get('nproc')} cores ({m.get('cpu')}), {m.get('date')}"
+           + (f", commit {m['git']}" if m.get("git") else "") + "."]
+
+    def md(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
+        out.append("")
+        out.append("| " + " | ".join(headers) + " |")
+        out.append("|" + "|".join("---" for _ in headers) + "|")
+        out.extend("| " + " | ".join(_fmt(v) for v in r) + " |" for r in rows)
+
+    build = doc.get("build", [])
+    if build:
+        base = {(r["table"], r["depth"]): r for r in build if r["method"] == "default"}
+        md(["table", "depth", "method", "wall s", "cpu s", "x default (wall / cpu)",
+            "d* evals", "misclassified rad^2", "unresolved rad^2", "false-feasible cells",
+            "note"],
+           [[r["table"], r["depth"], r["method"], r["seconds"], r["cpu_seconds"],
+             _ratio_text(r, base.get((r["table"], r["depth"]))), r["d_star_evaluations"],
+             r["misclassified_area"], r["unresolved_area"], r["false_feasible_cells"],
+             (f"extrapolated from {r['extrapolated_from']} points"
+              if r.get("extrapolated_from") else "")] for r in build])
+    if doc.get("throughput"):
+        md(["route", "configs/s", "x slower than vectorised", "max abs d* diff (N)"],
+           [[r["route"], r["configs_per_second"], r["slowdown_vs_vectorised"],
+             r["max_abs_diff"]] for r in doc["throughput"]])
+    plan = doc.get("planning", {})
+    if plan.get("summary"):
+        md(["method", "success", "success (connected pairs)", "median s (cached)",
+            "median s cold", "median body length m", "median min d* N",
+            "disconnected pairs answered"],
+           [[r["method"], r["success_rate"], r["success_rate_connected"],
+             r["median_seconds"], r["median_seconds_cold"], r["median_length_body"],
+             r["median_min_d_star"],
+             ", ".join(f"{k}: {v}" for k, v in sorted(r["disconnected"].items()))]
+            for r in plan["summary"]])
+    if doc.get("memory"):
+        md(["table", "depth", "leaves", "graph nodes / edges", "retained MB",
+            "tracemalloc peak MB", "RSS growth MB"],
+           [[r["table"], r["depth"], r["leaves"], f"{r['graph_nodes']} / {r['graph_edges']}",
+             r["fw_mb"], r["peak_mb"], r["rss_growth_mb"]] for r in doc["memory"]])
+    if doc.get("targets"):
+        md(["target", "wanted", "measured", "met"],
+           [[t["name"], t["target"], t["measured"], t["met"]] for t in doc["targets"]])
+    out.append("")
+    out.append("`summary`: `" + json.dumps(doc.get("summary", {})) + "`")
+    return "\n".join(out)
+
+
+def _ratio_text(r: dict[str, Any], base: dict[str, Any] | None) -> str:
+    if base is None or r["method"] == "default":
+        return "1"
+    return (f"{_fmt(r['seconds'] / base['seconds'])} / "
+            f"{_fmt(r['cpu_seconds'] / base['cpu_seconds'])}")
+
+
 __all__ = [
     "BenchConfig",
     "BenchReport",
@@ -1245,5 +1313,6 @@ __all__ = [
     "bench_planning",
     "bench_throughput",
     "format_report",
+    "markdown_tables",
     "run_benchmarks",
 ]

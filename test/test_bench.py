@@ -71,6 +71,8 @@ def test_tiny_run_invariants(tiny_report):
     assert any(not p.reference_connected for p in tiny_report.pairs)
     text = bench.format_report(tiny_report)
     assert "Targets" in text and "summary:" in text
+    md = bench.markdown_tables(tiny_report.to_dict())
+    assert md.count("| default |") == 1 and "`summary`" in md
 
 
 def test_reference_labels_match_margin():
