@@ -88,7 +88,7 @@ def run(calls: int) -> dict:
     node = start_process("fws_planner.node",
                          ["--ros-args", "-p", f"cache.directory:={tmp / 'cache'}",
                           "-p", "cache.capacity:=16"], env, tmp / "node.log", "planner")
-    out: dict = {"calls": calls}
+    out: dict = {"calls": calls, "load_average": os.getloadavg()[0]}
     try:
         with PlannerClient(domain, name="fws_bench_client") as client:
             latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -170,6 +170,7 @@ def summary(res: dict) -> dict:
         "rss_mb_8_fws": res["rss_mb_8_fws"],
         "shutdown_s": res["shutdown_s"],
         "exit_code": res["exit_code"],
+        "load_average": res["load_average"],
     }
 
 
@@ -192,7 +193,8 @@ def table(s: dict, machine: str) -> str:
         ("SIGINT to exit (exit status)", f"{s['shutdown_s']:.2f} s ({s['exit_code']})", "< 2 s",
          ok(s["shutdown_s"], TARGETS["shutdown_s"])),
     ]
-    lines = [f"Measured {datetime.date.today().isoformat()} on {machine} "
+    lines = [f"Measured {datetime.date.today().isoformat()} on {machine}, load average "
+             f"{s['load_average']:.1f} at the start (a machine shared with other jobs) "
              "(`.venv/bin/python benchmarks/bench_node.py`; the client is in the benchmark "
              "process, so a round trip includes both ends' Python and DDS on loopback).", "",
              "| measure | result | target | met |", "|---|---|---|---|"]

@@ -447,7 +447,10 @@ class PlannerNode(Node):
                                                     reliable)
         self.pub_map = self.create_publisher(OccupancyGrid, "~/force_workspace", latched)
         self.pub_body_path = self.create_publisher(Path, "~/body_path", latched)
-        self.pub_markers = self.create_publisher(MarkerArray, "~/markers", latched)
+        # a late subscriber gets the FW's cells and the latest plan on top of them
+        self.pub_markers = self.create_publisher(
+            MarkerArray, "~/markers", QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE,
+                                                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", reliable)
         self.create_subscription(MultiDOFJointState, "stance", self.on_stance, reliable,
                                  callback_group=self._group_inputs)
@@ -583,9 +586,9 @@ class PlannerNode(Node):
             if _same_load(load, self._load):
                 return
             self._load = load
-            if self._stance is None:
-                self._good_load = load
-                self.say("info", f"load {_load_text(load, self.settings.robot.W)} accepted")
+            if self._stance is None:  # checked by the first stance's FW
+                self.say("info", f"load {_load_text(load, self.settings.robot.W)} noted; "
+                                 "waiting for a stance")
                 return
             self._request_build_locked(f"load {_load_text(load, self.settings.robot.W)}")
 

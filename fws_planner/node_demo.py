@@ -312,6 +312,8 @@ def joint_error(client: PlannerClient) -> float:
     if not all(n in have for n in target):
         return math.inf
     d = np.array([have[n] - v for n, v in target.items()])
+    if not np.all(np.isfinite(d)):  # somebody else's bad joint state
+        return math.inf
     return float(np.max(np.abs((d + np.pi) % (2 * np.pi) - np.pi)))
 
 

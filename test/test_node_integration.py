@@ -571,6 +571,22 @@ def test_parameters_refused_with_a_reason_and_robot_changes_rebuild(inproc):
     assert not second.hit
 
 
+def test_a_load_that_leaves_nothing_feasible_is_refused_and_the_last_good_load_kept(inproc):
+    inproc.on_stance(stance_message(0.0))
+    good = inproc.wait_active()
+    inproc.on_load(load_msg(0.0, -1e5))
+    time.sleep(0.05)
+    active = inproc.wait_active(timeout=20)
+    assert active.job.load is None and active.feasible == good.feasible
+    assert any(s.startswith("load refused") and "makes every configuration" in s
+               for s in inproc.lines)
+    assert inproc.counters["inputs_refused"] == 1
+    assert len(inproc.srv_plan(world_request(), GetPlan.Response()).plan.poses) >= 2
+    inproc.on_load(load_msg(0.0, -20.0))  # a lighter load is a new, good FW
+    lighter = inproc.wait_active(timeout=20)
+    assert lighter.job.load == (0.0, -20.0, 0.0) and lighter.feasible > 0
+
+
 def test_joint_states_showing_the_other_pose_rebuild_the_fw(inproc):
     inproc.on_stance(stance_message(0.0))
     assert inproc.wait_active().model.pose == 1
