@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from fws_planner.exceptions import ParameterError
-from fws_planner.tree import ForceWorkspace, TreeStats, build_force_workspace
+from fws_planner.tree import ENGINE_VERSION, ForceWorkspace, TreeStats, build_force_workspace
 
 log = logging.getLogger(__name__)
 
@@ -224,7 +224,8 @@ class FwCache:
             return
         arrays = {name: np.asarray(getattr(fw, name), dtype=dt) for name, dt in ARRAYS.items()}
         header = {
-            "format": FORMAT_NAME, "version": FORMAT_VERSION, "key": key, "depth": fw.depth,
+            "format": FORMAT_NAME, "version": FORMAT_VERSION, "engine": ENGINE_VERSION,
+            "key": key, "depth": fw.depth,
             "test": fw.test, "dim": int(fw.model.dim), "stats": fw.stats.to_dict(),
         }
         header["checksum"] = _checksum(header, arrays)
@@ -286,6 +287,8 @@ def _check(header: dict[str, Any], arrays: dict[str, np.ndarray], key: str, dept
         return "not a force-workspace cache file"
     if header.get("version") != FORMAT_VERSION:
         return f"format version {header.get('version')!r}, expected {FORMAT_VERSION}"
+    if header.get("engine") != ENGINE_VERSION:
+        return f"built by engine version {header.get('engine')!r}, expected {ENGINE_VERSION}"
     if header.get("key") != key or header.get("depth") != depth or header.get("test") != test:
         return "written for another model, depth or test"
     body = {k: v for k, v in header.items() if k != "checksum"}

@@ -44,6 +44,9 @@ from fws_planner.robot import (
 
 #: Deepest tree accepted (2^(n*depth) finest cells).
 MAX_DEPTH = 12
+#: Revision of the cell tests: bump whenever a change could alter the labels a build
+#: gives, so that FWs cached on disk by an older engine are rebuilt, not served.
+ENGINE_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -135,10 +138,9 @@ class ForceWorkspace:
         q = np.asarray(q, dtype=float)
         shape = q.shape[:-1]
         q = wrap_into(self.model, q.reshape(-1, self.model.dim))
-        if not self._locator:
-            self._build_locator()
+        locator = self._locator or self._build_locator()
         out = np.full(q.shape[0], -1, dtype=np.int64)
-        for lev, (keys, rows) in self._locator.items():
+        for lev, (keys, rows) in locator.items():
             m = 1 << lev
             idx = np.floor((q - self.model.lower) / self.side(lev)).astype(np.int64)
             idx = np.clip(idx, 0, m - 1)
@@ -153,12 +155,17 @@ class ForceWorkspace:
         """Label of the leaf containing each q (..., n)."""
         return self.label[self.locate(q)]
 
-    def _build_locator(self) -> None:
+    def _build_locator(self) -> dict:
+        """Sorted keys per level. Built whole, then published by one reference swap, so a
+        thread never sees a half-built table (two threads may both build it: harmless)."""
+        table = {}
         for lev in np.unique(self.level):
             rows = np.nonzero(self.level == lev)[0]
             keys = _linear(self.index[rows], 1 << int(lev))
             order = np.argsort(keys)
-            self._locator[int(lev)] = (keys[order], rows[order])
+            table[int(lev)] = (keys[order], rows[order])
+        object.__setattr__(self, "_locator", table)
+        return table
 
     # ----------------------------------------------------------------- export
     def cells(self) -> list[dict[str, Any]]:

@@ -130,6 +130,16 @@ def test_wrong_version_and_corrupted_payload_are_ignored(model, tmp_path):
     _rewrite(path, lambda h, a: h.update(version=FORMAT_VERSION + 1))
     _rebuilt(model, tmp_path)
 
+    def older_engine(h, a):  # a sound file whose labels an older cell test gave
+        from fws_planner.cache import _checksum
+        from fws_planner.tree import ENGINE_VERSION
+
+        h["engine"] = ENGINE_VERSION - 1
+        body = {k: v for k, v in h.items() if k != "checksum"}
+        h["checksum"] = _checksum(body, a)
+    _rewrite(path, older_engine)
+    _rebuilt(model, tmp_path)
+
     def flip(h, a):
         a["label"] = a["label"].copy()
         a["label"][0] = 1 - a["label"][0] if a["label"][0] < 2 else 0
