@@ -118,3 +118,24 @@ def test_positive_margin_has_a_squeeze_meeting_every_constraint(params, pose, se
     rL, rR = -X2, np.array([params.L, params.h]) - X2
     m = (rL[:, 0] * fL[:, 1] - rL[:, 1] * fL[:, 0]) + (rR[:, 0] * fR[:, 1] - rR[:, 1] * fR[:, 0])
     assert np.allclose(m, -params.force[2], atol=tol)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(robots(symmetric=True))
+def test_mirror_symmetry_of_the_body_space_fw(params):
+    """The FW itself, not only d*: its sound labels never contradict across x = L/2."""
+    from fws_planner.robot import FEASIBLE, INFEASIBLE
+    from fws_planner.tree import build_force_workspace
+
+    model = PlanarClimber(params, pose=1)
+    fw = build_force_workspace(model, depth=6)
+    rng = np.random.default_rng(0)
+    X = np.stack([rng.uniform(0.0, params.L, 4000),
+                  rng.uniform(-params.a - params.b, params.a + params.b, 4000)], -1)
+    Xm = X.copy()
+    Xm[:, 0] = params.L - X[:, 0]
+    q, qm = model.ik_body(X, "down"), model.ik_body(Xm, "down")
+    ok = np.all(np.isfinite(q), -1) & np.all(np.isfinite(qm), -1)
+    lab, labm = fw.label_at(q[ok]), fw.label_at(qm[ok])
+    assert not np.any((lab == FEASIBLE) & (labm == INFEASIBLE))
+    assert not np.any((lab == INFEASIBLE) & (labm == FEASIBLE))
