@@ -67,7 +67,7 @@ import scipy.ndimage
 
 from fws_planner.bodyspace import FREE, OBSTACLE, UNRESOLVED, BodyMap, body_map
 from fws_planner.exceptions import ParameterError
-from fws_planner.params import ClimberParams
+from fws_planner.params import ClimberParams, finite_number
 from fws_planner.robot import BIND_KINEMATIC, FEASIBLE, INFEASIBLE
 from fws_planner.tree import binding_name
 
@@ -92,16 +92,6 @@ CELLS_PER_L = 150
 COMPONENT_SIDE_PER_L = 50
 
 
-def _number(key: str, value: object) -> float:
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(key, value, "not a number") from None
-    if not math.isfinite(x):
-        raise ParameterError(key, value, "must be a finite number")
-    return x
-
-
 def apply_values(base: ClimberParams, values: Mapping[str, Any]) -> ClimberParams:
     """``base`` with the design keys of one point applied (see the module docstring).
 
@@ -116,7 +106,7 @@ def apply_values(base: ClimberParams, values: Mapping[str, Any]) -> ClimberParam
         if key not in DESIGN_KEYS:
             raise ParameterError(key, values[key],
                                  f"unknown design key; known: {', '.join(DESIGN_KEYS)}")
-    vals = {k: _number(k, v) for k, v in values.items()}
+    vals = {k: finite_number(k, v) for k, v in values.items()}
     dim = {k: v for k, v in vals.items() if k in DIM_KEYS}
     p = base.with_overrides(dim) if dim else base
     W, L = p.W, p.L

@@ -45,6 +45,7 @@ import networkx as nx
 import numpy as np
 
 from fws_planner.robot import FEASIBLE
+from fws_planner.tree import linear_index
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _LOCK = threading.Lock()
@@ -69,7 +70,7 @@ class IntegerLocator:
         self.tables = []
         for lev in np.unique(fw.level):
             rows = np.nonzero(fw.level == lev)[0]
-            keys = _linear(fw.index[rows].astype(np.int64), 1 << int(lev))
+            keys = linear_index(fw.index[rows].astype(np.int64), 1 << int(lev))
             order = np.argsort(keys)
             self.tables.append((int(lev), keys[order], rows[order]))
 
@@ -77,18 +78,11 @@ class IntegerLocator:
         """Leaf row of each finest cell (M, n) (coordinates in [0, 2^D)); -1 if none."""
         out = np.full(cell.shape[0], -1, dtype=np.int64)
         for lev, keys, rows in self.tables:
-            key = _linear(cell >> (self.depth - lev), 1 << lev)
+            key = linear_index(cell >> (self.depth - lev), 1 << lev)
             pos = np.clip(np.searchsorted(keys, key), 0, len(keys) - 1)
             hit = (keys[pos] == key) & (out < 0)
             out[hit] = rows[pos[hit]]
         return out
-
-
-def _linear(idx: np.ndarray, m: int) -> np.ndarray:
-    key = np.zeros(idx.shape[0], dtype=np.int64)
-    for j in range(idx.shape[1]):
-        key = key * m + idx[:, j]
-    return key
 
 
 def neighbour_pairs(fw) -> np.ndarray:

@@ -61,7 +61,8 @@ def config_dir() -> Path:
     raise FileNotFoundError(f"fws_planner config directory not found in {candidates}")
 
 
-def _finite(key: str, value: object) -> float:
+def finite_number(key: str, value: object) -> float:
+    """``value`` as a finite float, or a ParameterError naming ``key``."""
     try:
         x = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -80,11 +81,11 @@ def _triple(key: str, value: object) -> Triple:
     else:
         parts = [value]
     if len(parts) == 1:
-        x = _finite(key, parts[0])
+        x = finite_number(key, parts[0])
         return (x, x, x)
     if len(parts) != 3:
         raise ParameterError(key, value, "give one number for all three joints or three numbers")
-    return tuple(_finite(key, p) for p in parts)  # type: ignore[return-value]
+    return tuple(finite_number(key, p) for p in parts)  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -119,7 +120,7 @@ class ClimberParams:
 
     def __post_init__(self) -> None:
         for key in ("W", "a", "b", "L", "h", "mu_left", "mu_right"):
-            object.__setattr__(self, key, _finite(key, getattr(self, key)))
+            object.__setattr__(self, key, finite_number(key, getattr(self, key)))
         for key in ("W", "a", "b", "L"):
             if getattr(self, key) <= 0.0:
                 raise ParameterError(key, getattr(self, key), "must be positive")
@@ -206,11 +207,11 @@ class ClimberParams:
             if key not in OVERRIDE_KEYS:
                 raise ParameterError(key, value, f"unknown key; known: {', '.join(OVERRIDE_KEYS)}")
             if key == "mu":
-                changes["mu_left"] = changes["mu_right"] = _finite(key, value)
+                changes["mu_left"] = changes["mu_right"] = finite_number(key, value)
             elif key in ("tau_max", "tau_min", "joint_min", "joint_max", "load"):
                 changes[key] = _triple(key, value)
             else:
-                changes[key] = _finite(key, value)
+                changes[key] = finite_number(key, value)
         return replace(self, **changes)
 
     # ----------------------------------------------------------------- derived values

@@ -144,7 +144,7 @@ class ForceWorkspace:
             m = 1 << lev
             idx = np.floor((q - self.model.lower) / self.side(lev)).astype(np.int64)
             idx = np.clip(idx, 0, m - 1)
-            key = _linear(idx, m)
+            key = linear_index(idx, m)
             pos = np.searchsorted(keys, key)
             pos = np.clip(pos, 0, len(keys) - 1)
             hit = keys[pos] == key
@@ -161,7 +161,7 @@ class ForceWorkspace:
         table = {}
         for lev in np.unique(self.level):
             rows = np.nonzero(self.level == lev)[0]
-            keys = _linear(self.index[rows], 1 << int(lev))
+            keys = linear_index(self.index[rows], 1 << int(lev))
             order = np.argsort(keys)
             table[int(lev)] = (keys[order], rows[order])
         object.__setattr__(self, "_locator", table)
@@ -210,7 +210,8 @@ def wrap_into(model, q: np.ndarray) -> np.ndarray:
     return q
 
 
-def _linear(idx: np.ndarray, m: int) -> np.ndarray:
+def linear_index(idx: np.ndarray, m: int) -> np.ndarray:
+    """Row-major linear index of integer coordinates ``idx`` (M, n) in [0, m)^n."""
     key = np.zeros(idx.shape[0], dtype=np.int64)
     for j in range(idx.shape[1]):
         key = key * m + idx[:, j]
@@ -347,7 +348,7 @@ def _merge(level, index, label, n):
             continue
         parent = index[at] // 2
         m = 1 << (lev - 1)
-        key = _linear(parent, m) * 3 + label[at]
+        key = linear_index(parent, m) * 3 + label[at]
         _uniq, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
         full = counts[inverse] == k
         if not full.any():
