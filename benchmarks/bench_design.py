@@ -11,7 +11,7 @@ by its scheduler address (start-up excluded). It checks that the three give the 
 points, writes the design charts (docs/figures/design_chart.png for the feasible
 fraction, docs/figures/design_chart_reach.png for the vertical reach) and Figure 9
 (docs/figures/fig9_i_nd.png), and replaces the block between the ``bench:design``
-markers of docs/sections/design.md with the numbers, the machine and the date.
+markers of docs/design.md with the numbers, the machine and the date.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def write_docs(s: dict) -> None:
-    path = ROOT / "docs" / "sections" / "design.md"
+    path = ROOT / "docs" / "design.md"
     m, pf, sec = s["machine"], s["per_fw"], s["seconds"]
     block = "\n".join([
         START,

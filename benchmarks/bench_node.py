@@ -15,7 +15,7 @@ ROS_DOMAIN_ID, DDS on loopback); a client node in this process plays the robot (
 * resident memory of the node process with 8 FWs cached (target < 300 MB);
 * time from SIGINT to exit (target < 2 s) and the exit status.
 
-It replaces the block between the ``bench:ros`` markers of docs/sections/ros.md with the
+It replaces the block between the ``bench:ros`` markers of docs/ros.md with the
 numbers, the machine and the date.
 """
 
@@ -52,7 +52,7 @@ from msg_adapters.joints import joint_state_to_msg  # noqa: E402
 from msg_adapters.paths import Endpoint, PlanRequest  # noqa: E402
 
 START, END = "<!-- bench:ros:start -->", "<!-- bench:ros:end -->"
-DOC = ROOT / "docs" / "sections" / "ros.md"
+DOC = ROOT / "docs" / "ros.md"
 ROBOT = robot_params(ROBOT_DEFAULTS)
 TARGETS = {"round_trip_ms": 50.0, "stance_to_fw_s": 1.5, "rss_mb": 300.0, "shutdown_s": 2.0}
 

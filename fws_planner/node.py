@@ -4,7 +4,7 @@ Inputs (relative names, remappable): ``stance`` (sensor_msgs/MultiDOFJointState)
 ``load`` (geometry_msgs/WrenchStamped), ``joint_states`` (sensor_msgs/JointState).
 Services: ``~/plan`` and ``~/plan_climb`` (nav_msgs/srv/GetPlan), ``~/get_force_workspace``
 (nav_msgs/srv/GetMap). Outputs: ``~/joint_trajectory``, ``~/force_workspace`` (transient
-local), ``~/body_path``, ``~/markers``, ``/diagnostics``, ``~/status``. docs/sections/ros.md
+local), ``~/body_path``, ``~/markers``, ``/diagnostics``, ``~/status``. docs/ros.md
 has the full table with every parameter.
 
 How it works. A stance or load message that changes the stance or the load starts a
