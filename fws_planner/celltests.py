@@ -75,14 +75,20 @@ def force_test(model, lo: np.ndarray, hi: np.ndarray, split: int = 1) -> np.ndar
     single enclosure leaves mixed, at k^n times the (vectorised) cost.
     """
     if split > 1:
+        # bound each box whole first; split only the boxes that leaves mixed
+        labels = force_test(model, lo, hi)
+        und = np.nonzero(labels == MIXED)[0]
+        if und.size == 0:
+            return labels
         n = lo.shape[1]
         grid = np.array(list(itertools.product(range(split), repeat=n)), dtype=float)
-        w = (hi - lo) / split
-        sub_lo = (lo[:, None, :] + grid[None, :, :] * w[:, None, :]).reshape(-1, n)
+        w = (hi[und] - lo[und]) / split
+        sub_lo = (lo[und][:, None, :] + grid[None, :, :] * w[:, None, :]).reshape(-1, n)
         sub = force_test(model, sub_lo, sub_lo + np.repeat(w, len(grid), axis=0)).reshape(
-            lo.shape[0], len(grid)
+            und.size, len(grid)
         )
-        return _label((sub == FEASIBLE).all(axis=1), (sub == INFEASIBLE).all(axis=1))
+        labels[und] = _label((sub == FEASIBLE).all(axis=1), (sub == INFEASIBLE).all(axis=1))
+        return labels
     G, R = model.rows_box(lo, hi)
     labels = _decide(G, R, R / G)
     if hasattr(model, "ratio_box"):

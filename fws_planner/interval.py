@@ -111,7 +111,11 @@ class Interval:
 def _times(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a * b with 0 * inf = 0 (an exact zero factor, e.g. a constant's derivative)."""
     with np.errstate(invalid="ignore"):
-        return np.where((a == 0.0) | (b == 0.0), 0.0, a * b)
+        p = a * b
+    nan = np.isnan(p)
+    if nan.any():
+        p = np.where(nan & ((a == 0.0) | (b == 0.0)), 0.0, p)
+    return p
 
 
 def _as_interval(x: Num) -> Interval:
