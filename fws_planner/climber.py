@@ -48,6 +48,8 @@ class PlanarClimber:
     periodic: tuple[bool, ...] = (True, True)
     row_names: tuple[str, ...] = statics.ROW_NAMES
     axis_names: tuple[str, ...] = ("q1", "q2")
+    #: intersect the Lipschitz reach bound with a mean-value one (False: the paper's test)
+    mean_value_reach: bool = True
 
     def __post_init__(self) -> None:
         if self.pose not in kin.POSE_SIGMA:
@@ -98,15 +100,39 @@ class PlanarClimber:
         return kin.reach_margin(X2, self.contact_right, self.params.a, self.params.b)
 
     def reach_box(self, lo: np.ndarray, hi: np.ndarray) -> iv.Interval:
-        """Lipschitz enclosure (design note, section 4): |u(s) - u(t)| <= |s - t|, so X2 moves
-        at most a*w1 + b*w2 from its centre value over a box of half-widths (w1, w2), and
-        the signed distance is 1-Lipschitz in X2. With equal half-widths s/2 this is the
-        paper's B s / 2 with B = a + b."""
+        """Enclosure of the signed reach over boxes: the paper's Lipschitz bound intersected
+        with a mean-value bound (both sound, so their intersection is).
+
+        Lipschitz (design note, section 4): |u(s) - u(t)| <= |s - t|, so X2 moves at most
+        a*w1 + b*w2 from its centre value over a box of half-widths (w1, w2), and the signed
+        distance is 1-Lipschitz in X2. With equal half-widths s/2 this is the paper's B s / 2
+        with B = a + b. It is tight when X2 moves straight at C_R and loose when it moves
+        along a circle about C_R; the mean-value bound of d = |C_R - X2| (its interval
+        gradient over the box) is tight in the second case and halves the unresolved band
+        at the edge of the workspace. ``mean_value_reach=False`` keeps the paper's alone."""
         c = 0.5 * (lo + hi)
         w = 0.5 * (hi - lo)
         g = self.reach(c)
         r = self.params.a * w[..., 0] + self.params.b * w[..., 1]
-        return iv.Interval(g - r, g + r)
+        lip = iv.Interval(g - r, g + r)
+        if not self.mean_value_reach:
+            return lip
+        # tighter where X2 moves along the circles: the mean-value form of d = |C_R - X2|
+        # (interval gradient over the box), then g = min(d - |a - b|, a + b - d)
+        p = self.params
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q = dual.seed([iv.Interval(lo[:, 0], hi[:, 0]), iv.Interval(lo[:, 1], hi[:, 1])])
+            _, X2 = kin.limb1_points(q[0], q[1], p.a, p.b)
+            d = iv.sqrt(iv.sq(p.L - X2[0]) + iv.sq(p.h - X2[1]))
+            Xc = kin.limb1_points(c[:, 0], c[:, 1], p.a, p.b)[1]
+            dc = np.hypot(p.L - Xc[0], p.h - Xc[1])
+            de = dual.mean_value(dc, d, w)
+        inner, outer = abs(p.a - p.b), p.a + p.b
+        g_lo = np.minimum(de.lo - inner, outer - de.hi)
+        g_hi = np.minimum(de.hi - inner, outer - de.lo)
+        ok = ~(np.isnan(g_lo) | np.isnan(g_hi))
+        return iv.Interval(np.where(ok, np.maximum(lip.lo, g_lo), lip.lo),
+                           np.where(ok, np.minimum(lip.hi, g_hi), lip.hi))
 
     # ----------------------------------------------------------------- joint ranges
     def _joint_angles(self, q):

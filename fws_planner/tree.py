@@ -46,7 +46,7 @@ from fws_planner.robot import (
 MAX_DEPTH = 12
 #: Revision of the cell tests: bump whenever a change could alter the labels a build
 #: gives, so that FWs cached on disk by an older engine are rebuilt, not served.
-ENGINE_VERSION = 2
+ENGINE_VERSION = 3
 
 
 @dataclass(frozen=True)

@@ -90,3 +90,20 @@ def test_climber_row_enclosures_contain_sampled_rows(name, pose):
     hi_b = np.broadcast_to(mv.hi[:, None, :], ratio.shape)
     assert ok.sum() > 1000
     assert np.all(ratio[ok] >= lo_b[ok] - rtol[ok]) and np.all(ratio[ok] <= hi_b[ok] + rtol[ok])
+
+
+@pytest.mark.parametrize("name", ("table1", "table2"))
+def test_reach_enclosure_holds_and_is_no_looser_than_the_lipschitz_bound(name):
+    p = ClimberParams.from_name(name).with_overrides({"b": "0.4"})
+    tight = PlanarClimber(p)
+    paper = PlanarClimber(p, mean_value_reach=False)
+    rng = np.random.default_rng(3)
+    c = rng.uniform(-np.pi, np.pi, (4000, 2))
+    w = rng.uniform(0.002, 0.2, (4000, 1))
+    lo, hi = c - w, c + w
+    e, lip = tight.reach_box(lo, hi), paper.reach_box(lo, hi)
+    assert np.all(e.lo >= lip.lo - 1e-12) and np.all(e.hi <= lip.hi + 1e-12)
+    assert np.mean(e.hi - e.lo < 0.9 * (lip.hi - lip.lo)) > 0.2  # often strictly tighter
+    q = lo[:, None, :] + rng.uniform(size=(4000, 24, 2)) * (hi - lo)[:, None, :]
+    g = tight.reach(q)
+    assert np.all(g >= e.lo[:, None] - 1e-12) and np.all(g <= e.hi[:, None] + 1e-12)
