@@ -73,12 +73,14 @@ from fws_planner.climber import PlanarClimber
 from fws_planner.exceptions import FwsError, InputError, ParameterError, PlanningError
 from fws_planner.params import ClimberParams, config_dir
 from fws_planner.stance import (
+    Q_NAMES,
     WORLD,
     JointReading,
     Stance,
     chain,
     derive_stance,
     joint_angles,
+    parse_chart,
     pose_from_joint_angles,
     q_from_reading,
 )
@@ -102,6 +104,8 @@ from msg_adapters.trajectory import trajectory_to_msg
 NODE_NAME = "fws_planner"
 #: Smallest cell of the ~/markers raster (m).
 MARKER_CELL = 0.01
+#: Largest |height| of a contact in world (m) the node accepts.
+MAX_HEIGHT = 1e6
 #: The shipped parameter file (``fws_planner: ros__parameters:`` and the mock's section).
 CONFIG_FILE = "fws_planner.yaml"
 
@@ -154,13 +158,15 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
     "climb.foothold_spacing": (0.05, "distance between candidate foothold heights (m)"),
     "climb.resolution": (0.01, "body-space raster of the transfer regions (m)"),
     "climb.min_margin": (0.5, "min(d*)/W a transfer needs for a higher foothold to win (-)"),
+    "climb.max_rise": (5.0, "largest body rise of one ~/plan_climb request (m); a goal higher "
+                            "above the body is refused"),
 }
 
 _INT_RANGES = {"pose": (1, 2), "depth": (0, MAX_DEPTH), "verify_samples": (1, 1000),
                "cache.capacity": (1, 1024), "climb.depth": (0, MAX_DEPTH)}
 _POSITIVE = ("build_timeout", "map_resolution", "body_speed", "joint_speed", "spacing",
              "wall_tolerance", "loop_tolerance", "diagnostics_period",
-             "climb.foothold_spacing", "climb.resolution")
+             "climb.foothold_spacing", "climb.resolution", "climb.max_rise")
 _CHOICES = {"left_elbow": ("down", "up"), "test": ("default", "paper"),
             "weight": planner.WEIGHTS}
 
@@ -192,6 +198,7 @@ class Settings:
     climb_foothold_spacing: float
     climb_resolution: float
     climb_min_margin: float
+    climb_max_rise: float
 
     @property
     def fw_key(self) -> tuple:
@@ -257,6 +264,7 @@ def settings_from(values: Mapping[str, Any]) -> Settings:
         climb_foothold_spacing=float(values["climb.foothold_spacing"]),
         climb_resolution=float(values["climb.resolution"]),
         climb_min_margin=float(values["climb.min_margin"]),
+        climb_max_rise=float(values["climb.max_rise"]),
     )
 
 
@@ -570,6 +578,7 @@ class PlannerNode(Node):
         with self._cv:
             previous = self._stance
         stance = derive_stance(contacts, s.limbs, s.robot.L, s.wall_tolerance, previous)
+        check_stance_geometry(stance, s.robot)
         with self._cv:
             if stance.same_as(self._stance):
                 return
@@ -595,6 +604,7 @@ class PlannerNode(Node):
     @guarded("joint_states")
     def on_joint_states(self, msg: JointState) -> None:
         reading = joint_state_from_msg(msg)
+        check_joint_names(reading, self.settings.limbs)
         with self._cv:
             self._joint = reading
             self._cv.notify_all()
@@ -927,6 +937,45 @@ class _VerificationError(Exception):
     """A plan that fails its own re-verification: never sent, logged as a bug."""
 
 
+def check_stance_geometry(stance: Stance, robot: ClimberParams) -> None:
+    """InputError for a stance the robot cannot be in: a contact height beyond
+    :data:`MAX_HEIGHT` (double precision would blur the millimetres the planner works in),
+    or contacts farther apart than the pair spans, 2(a + b)."""
+    for limb, y in ((stance.left, stance.y_left), (stance.right, stance.y_right)):
+        if abs(y) > MAX_HEIGHT:
+            raise InputError(f"contact of {limb} at y={y:.4g} m is more than {MAX_HEIGHT:g} m "
+                             f"from the origin of {WORLD!r}")
+    gap, span = math.hypot(robot.L, stance.h), 2.0 * (robot.a + robot.b)
+    if gap > span:
+        raise InputError(f"contacts of {stance.left} (y={stance.y_left:.4g} m) and {stance.right} "
+                         f"(y={stance.y_right:.4g} m) are {gap:.4g} m apart; the pair spans at "
+                         f"most 2(a + b) = {span:.4g} m")
+
+
+def robot_joint_names(limbs: Sequence[str]) -> frozenset[str]:
+    """Every joint name a joint state of this robot can carry: each limb's knee, the body
+    joint of each ordered pair, and the chart coordinates q1, q2."""
+    names = {f"{n}_knee" for n in limbs} | set(Q_NAMES)
+    names |= {f"{a}_{b}_body" for a in limbs for b in limbs if a != b}
+    return frozenset(names)
+
+
+def check_joint_names(reading: JointReading, limbs: Sequence[str]) -> None:
+    """InputError for a joint state that cannot describe this robot: it names none of the
+    robot's joints, or gives q1, q2 in a frame that is not a chart of its limbs. (Other
+    joints beside the robot's, e.g. a gripper's, are ignored.)"""
+    known = robot_joint_names(limbs)
+    if not any(n in known for n in reading.names):
+        shown = list(reading.names[:6]) + (["..."] if len(reading.names) > 6 else [])
+        raise InputError(f"joint state names no joint of the robot: got {shown}; its joints are "
+                         f"<limb>_knee, <left>_<right>_body or q1, q2 (limbs {list(limbs)})")
+    if all(n in reading.names for n in Q_NAMES):
+        chart = parse_chart(reading.frame)
+        if chart is None or any(n not in limbs for n in chart):
+            raise InputError(f"joint state gives q1, q2 in frame {reading.frame!r}, not a stance "
+                             f"chart 'stance/<left>-<right>' of the limbs {list(limbs)}")
+
+
 def _stance_key(s: Stance) -> tuple:
     return (s.left, s.right, round(s.y_left, 4), round(s.y_right, 4))
 
@@ -988,6 +1037,9 @@ def climb_path(active: Active, start_q, goal: Endpoint, tolerance: float, settin
     if climb <= 0:
         raise InputError(f"plan_climb goes up: the goal y = {goal.y:g} m is not above the body "
                          f"(y = {body0[1]:.4f} m); use ~/plan")
+    if climb > settings.climb_max_rise:  # the gait would climb (and grow) for ever
+        raise InputError(f"plan_climb goal y = {goal.y:g} m is {climb:.4g} m above the body; one "
+                         f"request climbs at most climb.max_rise = {settings.climb_max_rise:g} m")
     others = [n for n in settings.limbs if n not in (st.left, st.right)]
     if not others:
         raise InputError(f"a climb needs a third limb; limbs are {list(settings.limbs)}")
