@@ -30,20 +30,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fws_planner import design_figures  # noqa: E402
+from fws_planner.bench import machine_info  # noqa: E402
 from fws_planner.params import ClimberParams  # noqa: E402
 from fws_planner.sweep import SweepSpec, parse_vary, run_sweep  # noqa: E402
 
 START, END = "<!-- bench:design:start -->", "<!-- bench:design:end -->"
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def strip(doc: dict) -> list[dict]:
@@ -95,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     per_worker = sum(p["seconds"] for p in local.document["points"]) / npts
     summary = {
         "date": datetime.date.today().isoformat(),
-        "machine": {"nproc": os.cpu_count(), "cpu": cpu_model(),
+        "machine": {"nproc": os.cpu_count(), "cpu": machine_info()["cpu"],
                     "python": platform.python_version(),
                     "loadavg_before": [round(x, 2) for x in load0],
                     "loadavg_after": [round(x, 2) for x in load1]},

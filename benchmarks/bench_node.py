@@ -41,6 +41,7 @@ import psutil  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState, MultiDOFJointState  # noqa: E402
 
+from fws_planner.bench import machine_info  # noqa: E402
 from fws_planner.climber import PlanarClimber  # noqa: E402
 from fws_planner.node import ROBOT_DEFAULTS, robot_params  # noqa: E402
 from fws_planner.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
@@ -55,16 +56,6 @@ START, END = "<!-- bench:ros:start -->", "<!-- bench:ros:end -->"
 DOC = ROOT / "docs" / "ros.md"
 ROBOT = robot_params(ROBOT_DEFAULTS)
 TARGETS = {"round_trip_ms": 50.0, "stance_to_fw_s": 1.5, "rss_mb": 300.0, "shutdown_s": 2.0}
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def stance_at(h: float) -> Stance:
@@ -220,7 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     res = run(args.calls)
     s = summary(res)
-    machine = (f"{cpu_name()}, {psutil.cpu_count()} cores, Python {platform.python_version()}, "
+    m = machine_info()
+    machine = (f"{m['cpu']}, {m['nproc']} cores, Python {m['python']}, "
                f"{platform.system()} {platform.release()}")
     text = table(s, machine)
     print(text)

@@ -12,10 +12,7 @@ Run: ``.venv/bin/python benchmarks/bench_planning.py [--repeats N] [--json FILE]
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
-import os
-import platform
 import statistics
 import sys
 import time
@@ -27,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fws_planner import ClimberParams, PlanarClimber, build_force_workspace  # noqa: E402
+from fws_planner.bench import machine_info  # noqa: E402
 from fws_planner.cache import FwCache  # noqa: E402
 from fws_planner.exceptions import PlanningError  # noqa: E402
 from fws_planner.gait import plan_climb  # noqa: E402
@@ -37,18 +35,9 @@ from fws_planner.robot import FEASIBLE  # noqa: E402
 
 
 def machine() -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    return {"nproc": os.cpu_count(), "cpu": cpu, "python": platform.python_version(),
-            "numpy": np.__version__, "date": datetime.date.today().isoformat(),
-            "load_average_1min": round(load[0], 2)}
+    m = machine_info()
+    load = m["loadavg_start"] or (float("nan"),) * 3
+    return {**m, "load_average_1min": round(load[0], 2)}
 
 
 def pairs(fw, n: int, seed: int = 1):
