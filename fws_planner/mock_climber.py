@@ -59,6 +59,9 @@ from msg_adapters.load import load_to_msg
 from msg_adapters.trajectory import trajectory_from_msg
 
 NODE_NAME = "fws_mock_climber"
+#: Largest distance (rad) between the configuration and a segment's first point, and
+#: largest body displacement (m) of a transfer; a segment beyond either is refused.
+MAX_START_JUMP, MAX_TRANSFER_MOVE = 0.05, 1e-3
 
 #: The mock's own parameters: name -> (default, description).
 MOCK_DEFAULTS = {
@@ -185,35 +188,43 @@ class MockClimber(Node):
             self.get_logger().error(f"trajectory refused (bug): {type(exc).__name__}: {exc}")
 
     def _begin(self, m: Motion) -> None:
+        """Start a segment: checked first (InputError: dropped, nothing changed), then the
+        stance of a transfer committed and published. A robot does not jump: a segment that
+        starts farther than MAX_START_JUMP from the current configuration, or a transfer that
+        would move the body by more than MAX_TRANSFER_MOVE, is refused."""
         seg = m.segment
         left, right = parse_chart(seg.chart)
-        transfer = None
+        stance, model, body = self.stance, self.model, None
         if seg.chart != self.stance.chart:
             here = chain(self.model, self.stance, self.q)
-            transfer = here.body
-            new = stance_after_transfer(self.stance, here, left, right, seg.positions[0],
-                                        self.robot.a, self.robot.b, self.robot.L,
-                                        self.wall_tolerance)
-            probe = self._model(new, self.model.pose)
+            body = here.body
+            stance = stance_after_transfer(self.stance, here, left, right, seg.positions[0],
+                                           self.robot.a, self.robot.b, self.robot.L,
+                                           self.wall_tolerance)
+            probe = self._model(stance, self.model.pose)
             pose = pose_from_joint_angles(probe, seg.positions[0], self.loop_tolerance)
-            self.stance, self.model = new, self._model(new, pose or self.model.pose)
-            self.transfers += 1
-            self.publish_stance()
-            self.get_logger().info(f"transfer to {new.chart} (contacts at y = {new.y_left:.4f}"
-                                   f", {new.y_right:.4f} m, P={self.model.pose})")
-        qs = np.array([q_from_joint_angles(self.model, th, self.loop_tolerance)
+            model = self._model(stance, pose or self.model.pose)
+        qs = np.array([q_from_joint_angles(model, th, self.loop_tolerance)
                        for th in seg.positions])
         qs = np.unwrap(qs, axis=0)  # continuous through the +-pi seam
-        if transfer is not None:  # the same body position, now written in the new chart
-            moved = float(np.hypot(*(self.stance.to_world(self.model.body_position(qs[0]))
-                                     - transfer)))
-            if moved > 1e-3:
-                self.get_logger().warning(f"transfer moves the body by {moved:.4f} m")
-            self.q = wrap_angle(qs[0])
-        qs += np.round((self.q - qs[0]) / (2 * np.pi)) * 2 * np.pi  # start next to here
-        jump = float(np.max(np.abs(qs[0] - self.q)))
-        if jump > 0.05:
-            self.get_logger().warning(f"trajectory starts {jump:.3f} rad from where I am")
+        start = self.q
+        if body is not None:  # the same body position, now written in the new chart
+            moved = float(np.hypot(*(stance.to_world(model.body_position(qs[0])) - body)))
+            if moved > MAX_TRANSFER_MOVE:
+                raise InputError(f"transfer to {stance.chart} would move the body by "
+                                 f"{moved:.4f} m")
+            start = wrap_angle(qs[0])
+        qs += np.round((start - qs[0]) / (2 * np.pi)) * 2 * np.pi  # start next to here
+        jump = float(np.max(np.abs(qs[0] - start)))
+        if jump > MAX_START_JUMP:
+            raise InputError(f"trajectory in {seg.chart} starts {jump:.3f} rad from where I am")
+        if body is not None:
+            self.stance, self.model, self.q = stance, model, start
+            self.transfers += 1
+            self.publish_stance()
+            self.get_logger().info(f"transfer to {stance.chart} (contacts at y = "
+                                   f"{stance.y_left:.4f}, {stance.y_right:.4f} m, "
+                                   f"P={self.model.pose})")
         m.qs = qs
 
     def step(self) -> None:
