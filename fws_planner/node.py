@@ -24,6 +24,7 @@ last good stance, load and joint state.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import sys
@@ -104,6 +105,12 @@ from msg_adapters.trajectory import trajectory_to_msg
 NODE_NAME = "fws_planner"
 #: Smallest cell of the ~/markers raster (m).
 MARKER_CELL = 0.01
+#: Threads of the node's executor, and how many of them requests may hold while they wait
+#: for a build or a first joint state (the rest keep inputs and timers running).
+EXECUTOR_THREADS = 12
+MAX_WAITING = EXECUTOR_THREADS - 2
+#: Depth of each service's request queue.
+SERVICE_QUEUE = 1000
 #: Largest |height| of a contact in world (m) the node accepts.
 MAX_HEIGHT = 1e6
 #: The shipped parameter file (``fws_planner: ros__parameters:`` and the mock's section).
@@ -437,6 +444,7 @@ class PlannerNode(Node):
         self._active: Active | None = None
         self._build_error: tuple[int, str] | None = None
         self._closing = False
+        self._waiting = 0  # requests waiting in wait_active / _current_q (under _cv)
         self.counters = {"builds": 0, "cache_hits": 0, "cache_misses": 0, "stale_dropped": 0,
                          "plans_served": 0, "plans_refused": 0, "inputs_refused": 0,
                          "bugs": 0}
@@ -466,11 +474,15 @@ class PlannerNode(Node):
                                  callback_group=self._group_inputs)
         self.create_subscription(JointState, "joint_states", self.on_joint_states, reliable,
                                  callback_group=self._group_inputs)
-        self.create_service(GetPlan, "~/plan", self.srv_plan, callback_group=self._group_services)
-        self.create_service(GetPlan, "~/plan_climb", self.srv_plan_climb,
+        # a deep request queue: DDS drops, unanswered, what a full queue cannot hold
+        requests = QoSProfile(depth=SERVICE_QUEUE, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE)
+        self.create_service(GetPlan, "~/plan", self.srv_plan, qos_profile=requests,
+                            callback_group=self._group_services)
+        self.create_service(GetPlan, "~/plan_climb", self.srv_plan_climb, qos_profile=requests,
                             callback_group=self._group_services)
         self.create_service(GetMap, "~/get_force_workspace", self.srv_get_map,
-                            callback_group=self._group_services)
+                            qos_profile=requests, callback_group=self._group_services)
         self._diag_timer = self.create_timer(self.settings.diagnostics_period,
                                              self.publish_diagnostics,
                                              callback_group=self._group_timers)
@@ -715,7 +727,7 @@ class PlannerNode(Node):
         """The FW of the current stance and load, waiting for a build up to ``timeout``."""
         timeout = self.settings.build_timeout if timeout is None else timeout
         deadline = time.monotonic() + timeout
-        with self._cv:
+        with self._cv, self._waiter("the FW being built") as wait:
             while True:
                 if self._closing:
                     raise PlanningError("the node is shutting down", "shutdown")
@@ -732,19 +744,42 @@ class PlannerNode(Node):
                             f"within {timeout:g} s", "no_stance")
                     raise PlanningError(f"the FW for {self._stance.chart} is still being built "
                                         f"after {timeout:g} s", "build_timeout")
-                self._cv.wait(left)
+                wait(left)
 
     def _current_q(self, active: Active, deadline: float) -> np.ndarray:
-        with self._cv:
+        with self._cv, self._waiter("the first joint state") as wait:
             while self._joint is None:
                 left = deadline - time.monotonic()
                 if left <= 0 or self._closing:
                     raise InputError(f"no joint_states received on "
                                      f"{self.resolve_topic_name('joint_states')}: give a start")
-                self._cv.wait(left)
+                wait(left)
             reading = self._joint
         return q_from_reading(reading, active.stance, active.model,
                               self.settings.loop_tolerance)
+
+    @contextlib.contextmanager
+    def _waiter(self, what: str):
+        """A ``wait(seconds)`` on the node's condition (held by the caller) for a request
+        that has to wait. Each waiting request holds an executor thread, so at most
+        :data:`MAX_WAITING` wait at once (the inputs and the timers keep a thread, and no
+        request queues behind blocked threads); one more is refused at once as busy."""
+        counted = False
+
+        def wait(seconds: float) -> None:
+            nonlocal counted
+            if not counted:
+                if self._waiting >= MAX_WAITING:
+                    raise PlanningError(f"{self._waiting} requests are already waiting for "
+                                        f"{what}; try again", "busy")
+                self._waiting += 1
+                counted = True
+            self._cv.wait(seconds)
+        try:
+            yield wait
+        finally:
+            if counted:
+                self._waiting -= 1
 
     # ------------------------------------------------------------- planning
     def _endpoint_q(self, active: Active, e: Endpoint, what: str) -> np.ndarray:
@@ -1156,7 +1191,7 @@ def spin_main(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    return spin_main(PlannerNode, argv)
+    return spin_main(PlannerNode, argv, threads=EXECUTOR_THREADS)
 
 
 if __name__ == "__main__":
