@@ -14,25 +14,27 @@ same requests and harness (:func:`make_requests`, :func:`hammer`).
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 
 import numpy as np
 import pytest
-from nav_msgs.srv import GetPlan
+from nav_msgs.srv import GetMap, GetPlan
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from ros_support import leftover_processes, model_of, ros_arguments, wrapped
-from sensor_msgs.msg import MultiDOFJointState
+from ros_support import joint_msg, leftover_processes, model_of, ros_arguments, wrapped
+from sensor_msgs.msg import JointState, MultiDOFJointState
 
 from fws_planner import graph, planner
-from fws_planner.node import NODE_DEFAULTS
+from fws_planner.node import MAX_WAITING, NODE_DEFAULTS
 from fws_planner.node_demo import PlannerClient, ros_env, start_process
 from fws_planner.robot import FEASIBLE
 from fws_planner.stance import Stance
 from fws_planner.tree import build_force_workspace
 from msg_adapters.contacts import contacts_to_msg
 from msg_adapters.diagnostics import diagnostics_from_msg
+from msg_adapters.grid import occupancy_from_msg
 from msg_adapters.paths import Endpoint, PlanRequest, chart_path_from_msg, plan_request_to_msg
 
 CLIENTS, CALLS = 10, 20
@@ -109,11 +111,12 @@ def percentile(values, p: float) -> float:
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(300)]
 
 
-@pytest.fixture
-def planner_alone(tmp_path):
+@contextlib.contextmanager
+def running_planner(logs, params=None):
+    """The planner alone as a process, and a client; both stopped, nothing left behind."""
     proc = start_process("fws_planner.node", ros_arguments(
-        {"cache.directory": str(tmp_path / "cache")}), ros_env(), tmp_path / "planner.log",
-        "planner")
+        {"cache.directory": str(logs / "cache"), **(params or {})}), ros_env(),
+        logs / "planner.log", "planner")
     client = PlannerClient(name="fws_load_client")
     try:
         assert client.wait_for_services(90), proc.log()[-3000:]
@@ -124,15 +127,27 @@ def planner_alone(tmp_path):
         assert not leftover_processes({proc.pid})
 
 
-def test_ten_clients_twenty_calls_each_every_answer_its_own(planner_alone):
-    proc, client = planner_alone
+def serve_stance(proc, client, stance: Stance = STANCE):
+    """Publish ``stance`` (latched) and wait for its FW; the publisher."""
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     pub = client.node.create_publisher(MultiDOFJointState, "/stance", latched)
     assert client.wait_for(lambda: pub.get_subscription_count() > 0, 30)
     k = len(client.snapshot("status"))
-    pub.publish(contacts_to_msg(list(STANCE.contacts(0.304))))
-    assert client.status_after(k, f"FW ready for {STANCE.chart}", 60), proc.log()[-3000:]
+    pub.publish(contacts_to_msg(list(stance.contacts(0.304))))
+    assert client.status_after(k, f"FW ready for {stance.chart}", 60), proc.log()[-3000:]
+    return pub
+
+
+@pytest.fixture
+def planner_alone(tmp_path):
+    with running_planner(tmp_path) as pc:
+        yield pc
+
+
+def test_ten_clients_twenty_calls_each_every_answer_its_own(planner_alone):
+    proc, client = planner_alone
+    serve_stance(proc, client)
 
     cases = make_requests(build_force_workspace(model_of(STANCE), depth=6), CLIENTS * CALLS)
     assert len({(tuple(s), tuple(g)) for s, g, _ in cases}) == len(cases)  # all different
@@ -166,3 +181,38 @@ def test_ten_clients_twenty_calls_each_every_answer_its_own(planner_alone):
     print(f"{CLIENTS} clients x {CALLS} calls: {wall:.2f} s, {len(rt) / wall:.0f} calls/s, "
           f"round trip median {1e3 * np.median(rt):.1f} ms, p95 {1e3 * percentile(rt, 95):.1f} "
           f"ms, max {1e3 * max(rt):.1f} ms")
+
+
+
+def test_a_burst_of_requests_during_a_build_is_answered_in_full(tmp_path):
+    """60 calls fired during a deep build: each is answered - the new FW's map, or at once
+    an empty one with '(busy)' once MAX_WAITING requests wait - and inputs are still heard
+    while they wait (a bad joint state is refused before the FW is ready). Before the node
+    bounded its waiting requests, they held every executor thread: the inputs starved, and
+    the requests beyond DDS's 10-deep queue were never answered."""
+    with running_planner(tmp_path, {"depth": 12}) as (proc, client):
+        pub = serve_stance(proc, client)
+        pub_js = client.node.create_publisher(JointState, "/joint_states", 10)
+        assert client.wait_for(lambda: pub_js.get_subscription_count() > 0, 30)
+        k = len(client.snapshot("status"))
+        pub.publish(contacts_to_msg(list(Stance("limb1", "limb2", 0.0, 0.02).contacts(0.304))))
+        assert client.status_after(k, "building FW", 30)
+        done, futures = [], []
+        for _ in range(60):
+            f = client.map_client.call_async(GetMap.Request())
+            f.add_done_callback(done.append)
+            futures.append(f)
+        pub_js.publish(joint_msg(["not_a_joint"], [0.0]))
+        assert client.wait_for(lambda: len(done) == len(futures), 90), (
+            f"{len(done)} of {len(futures)} answered\n{proc.log()[-3000:]}")
+        lines = client.snapshot("status")[k:]
+        ready = next(i for i, s in enumerate(lines) if "FW ready" in s)
+        heard = [i for i, s in enumerate(lines) if "joint_states refused" in s]
+        assert heard and heard[0] < ready, lines  # the input was heard during the build
+        maps = [occupancy_from_msg(f.result().map) for f in futures]
+        served = [m for m in maps if m.data.size]
+        busy = [s for s in lines if "get_force_workspace refused (busy)" in s]
+        assert len(served) + len(busy) == len(futures), lines
+        assert MAX_WAITING - 2 <= len(served) < len(futures)
+        assert all(m.origin == served[0].origin and np.array_equal(m.data, served[0].data)
+                   for m in served)
