@@ -36,13 +36,11 @@ sys.path[:0] = [str(ROOT), str(ROOT / "test")]
 
 import numpy as np  # noqa: E402
 import psutil  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import MultiDOFJointState  # noqa: E402
 
 from fws_planner.bench import machine_info  # noqa: E402
 from fws_planner.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
 from fws_planner.tree import build_force_workspace  # noqa: E402
-from msg_adapters.contacts import contacts_to_msg  # noqa: E402
 from msg_adapters.paths import chart_path_from_msg  # noqa: E402
 
 START, END = "<!-- bench:load:start -->", "<!-- bench:load:end -->"
@@ -76,14 +74,7 @@ def run_load(rounds: int) -> dict:
         with PlannerClient(domain, name="fws_bench_load_client") as client:
             if not client.wait_for_services(90):
                 raise RuntimeError(f"node did not come up:\n{node.log()}")
-            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            pub = client.node.create_publisher(MultiDOFJointState, "/stance", latched)
-            client.wait_for(lambda: pub.get_subscription_count() > 0, 30)
-            k = len(client.snapshot("status"))
-            pub.publish(contacts_to_msg(list(tl.STANCE.contacts(0.304))))
-            if not client.status_after(k, f"FW ready for {tl.STANCE.chart}", 60):
-                raise RuntimeError(f"no FW:\n{node.log()[-3000:]}")
+            tl.serve_stance(node, client)  # the mock's stance, its FW built
             fw = build_force_workspace(model_of(tl.STANCE), depth=6)
             n = tl.CLIENTS * tl.CALLS
             cases = tl.make_requests(fw, n * rounds + 40, seed=11)

@@ -101,11 +101,17 @@ def start_alone(logs: Path, params: dict[str, object]) -> Alone:
     a = Alone(planner_, PlannerClient(name="fws_fault_client"), cache, pids={planner_.pid})
     a.pub_stance = a.client.node.create_publisher(MultiDOFJointState, "/stance", LATCHED)
     ok = a.client.wait_for_services(90) and a.client.wait_for(
-        lambda: a.pub_stance.get_subscription_count() > 0, 30)
+        lambda: a.pub_stance.get_subscription_count() > 0 and hears_status(a.client), 30)
     if not ok:
         stop_alone(a)
         raise RuntimeError(f"the planner did not come up\n{a.log()[-3000:]}")
     return a
+
+
+def hears_status(client: PlannerClient) -> bool:
+    """The client's ~/status subscription is matched (else the first lines are lost)."""
+    return any(sub.topic_name == f"{client.planner}/status" and sub.get_publisher_count() > 0
+               for sub in client.node.subscriptions)
 
 
 def stop_alone(a: Alone) -> int | None:

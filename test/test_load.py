@@ -132,7 +132,9 @@ def serve_stance(proc, client, stance: Stance = STANCE):
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     pub = client.node.create_publisher(MultiDOFJointState, "/stance", latched)
-    assert client.wait_for(lambda: pub.get_subscription_count() > 0, 30)
+    assert client.wait_for(lambda: pub.get_subscription_count() > 0 and any(  # status heard
+        s.topic_name == "/fws_planner/status" and s.get_publisher_count() > 0
+        for s in client.node.subscriptions), 30)
     k = len(client.snapshot("status"))
     pub.publish(contacts_to_msg(list(stance.contacts(0.304))))
     assert client.status_after(k, f"FW ready for {stance.chart}", 60), proc.log()[-3000:]
