@@ -17,6 +17,7 @@ warm-up storm that has already built every FW the storm's valid stances need).
 from __future__ import annotations
 
 import math
+import os
 import random
 import threading
 import time
@@ -230,9 +231,9 @@ def pair(tmp_path):
 
 def test_storm_of_1000_messages_leaves_a_node_that_plans_correctly(pair):
     c = pair.client
-    seed = random.SystemRandom().randrange(2**32)
+    seed = int(os.environ.get("FWS_STORM_SEED", random.SystemRandom().randrange(2**32)))
     rng = random.Random(seed)
-    print(f"storm seed {seed}")
+    print(f"storm seed {seed} (FWS_STORM_SEED={seed} replays it)")
     reference_map = occupancy_from_msg(c.get_map().map)
     before = plan_between(pair, START_BODY, DEMO_GOAL)
     time.sleep(1.0)  # the client's publishers discovered
