@@ -219,12 +219,17 @@ def wrapped(d):
     return (np.asarray(d, dtype=float) + np.pi) % (2 * np.pi) - np.pi
 
 
+def is_valid(primary: str | None) -> bool:
+    """``primary`` names no defect: None, or a kind of valid message ``valid:<kind>``."""
+    return primary is None or primary.startswith("valid:")
+
+
 def with_secondary(draw, primary: str | None, kinds) -> set[str]:
     """{primary}, sometimes with a second defect; {} for a valid message."""
-    if primary is None:
+    if is_valid(primary):
         return set()
     out = {primary}
-    if draw(st.integers(0, 3)) == 0:
+    if draw(st.integers(0, 3)) == 3:
         out.add(draw(st.sampled_from(sorted(kinds))))
     return out
 
@@ -366,7 +371,7 @@ def test_stance_messages(node, primary):
     n = VALID_EXAMPLES if primary is None else DEFECT_EXAMPLES
     seen = fuzz(stance_cases(primary), n, lambda case: check_stance(node, case))
     if primary is None:
-        assert set(seen) == {"taken"}
+        assert set(seen) == {"taken"}, seen
     else:
         assert f"refused: {STANCE_DEFECTS[primary]}" in seen, seen
 
@@ -379,15 +384,17 @@ def test_stance_fuzz_leaves_a_node_that_plans_correctly(node):
 LOAD_DEFECTS = {"nonfinite": r"load has a non-finite component",
                 "frame": r"load in frame .*must be in 'world'"}
 NOTHING_FEASIBLE = r"load refused: load .* makes every configuration of .* infeasible; keeping"
-#: Valid loads (N, N, N m): the weight, lighter, sideways with a moment, and absurd ones
-#: under which nothing is feasible (refused once their FW shows it).
-VALID_LOADS = [(0.0, -ROBOT.W, 0.0), (0.0, -20.0, 0.0), (3.0, -30.0, 0.2), (0.0, -1e5, 0.0),
-               (1e300, 0.0, 0.0), (0.0, -1e300, 0.0), (0.0, 0.0, 1e300), (0.0, -0.0, -0.0)]
+#: Valid loads (N, N, N m): the weight, lighter, sideways with a moment, none; and absurd
+#: ones under which nothing is feasible (refused once their FW shows it).
+FEASIBLE_LOADS = [(0.0, -ROBOT.W, 0.0), (0.0, -20.0, 0.0), (3.0, -30.0, 0.2), (0.0, -0.0, -0.0)]
+ABSURD_LOADS = [(0.0, -1e5, 0.0), (1e300, 0.0, 0.0), (0.0, -1e300, 0.0), (0.0, 0.0, 1e300)]
 
 
 @st.composite
 def load_cases(draw, primary: str | None):
-    fx, fy, mz = draw(st.sampled_from(VALID_LOADS))
+    fx, fy, mz = draw(st.sampled_from(ABSURD_LOADS if primary == "valid:absurd" else
+                                      FEASIBLE_LOADS if primary == "valid:feasible" else
+                                      FEASIBLE_LOADS + ABSURD_LOADS))
     comps = [fx, fy, draw(st.one_of(st.just(0.0), FINITE)),  # out of plane: ignored
              draw(st.one_of(st.just(0.0), FINITE)), draw(st.one_of(st.just(0.0), FINITE)), mz]
     defects = with_secondary(draw, primary, LOAD_DEFECTS)
@@ -428,12 +435,14 @@ def check_load(node, case) -> str:
     return assert_refused(lines, {NOTHING_FEASIBLE})
 
 
-@pytest.mark.parametrize("primary", [None, *sorted(LOAD_DEFECTS)])
+@pytest.mark.parametrize("primary", ["valid:feasible", "valid:absurd", *sorted(LOAD_DEFECTS)])
 def test_load_messages(node, primary):
-    n = VALID_EXAMPLES if primary is None else 2 * DEFECT_EXAMPLES
+    n = VALID_EXAMPLES if is_valid(primary) else 2 * DEFECT_EXAMPLES
     seen = fuzz(load_cases(primary), n, lambda case: check_load(node, case))
-    if primary is None:
-        assert set(seen) == {"taken", f"refused: {NOTHING_FEASIBLE}"}, seen
+    if primary == "valid:feasible":
+        assert set(seen) == {"taken"}, seen
+    elif primary == "valid:absurd":
+        assert set(seen) == {f"refused: {NOTHING_FEASIBLE}"}, seen
     else:
         assert f"refused: {LOAD_DEFECTS[primary]}" in seen, seen
 
@@ -458,7 +467,8 @@ LIBRARY_REFUSES = "refused: as the library refuses the reading"
 @st.composite
 def joint_cases(draw, primary: str | None):
     """(message, defects) for the reference stance."""
-    kind = draw(st.sampled_from(["angles", "angles", "chart_q", "inconsistent"]))
+    kind = primary[len("valid:"):] if is_valid(primary) else draw(
+        st.sampled_from(["angles", "chart_q", "inconsistent"]))
     fw = library_fw()
     if kind == "angles":  # the mock's kind: the pair's three joint angles
         r = reading_of(START_STANCE, fw.model,
@@ -497,7 +507,7 @@ def joint_cases(draw, primary: str | None):
             defects.discard("twice")
     if "mismatched" in defects:
         pos = (pos + [0.0] * 6)[:draw(st.integers(0, 6).filter(lambda n: n != len(names)))]
-    if primary is not None and not defects:  # nothing left to break: no names at all
+    if not is_valid(primary) and not defects:  # nothing left to break: no names at all
         names, pos = [], []
         defects.add("unknown_names")
     msg = JointState()
@@ -540,12 +550,17 @@ def check_joint_state(node, case) -> str:
     return outcome("taken, and a plan from it answered")
 
 
-@pytest.mark.parametrize("primary", [None, *sorted(JOINT_DEFECTS)])
+@pytest.mark.parametrize("primary", ["valid:angles", "valid:chart_q", "valid:inconsistent",
+                                     *sorted(JOINT_DEFECTS)])
 def test_joint_state_messages(node, primary):
-    n = VALID_EXAMPLES if primary is None else DEFECT_EXAMPLES
+    n = VALID_EXAMPLES if is_valid(primary) else DEFECT_EXAMPLES
     seen = fuzz(joint_cases(primary), n, lambda case: check_joint_state(node, case))
-    if primary is None:
-        assert "taken, and a plan from it answered" in seen and LIBRARY_REFUSES in seen, seen
+    if primary == "valid:angles":  # the mock's kind, at feasible configurations
+        assert set(seen) == {"taken, and a plan from it answered"}, seen
+    elif primary == "valid:inconsistent":  # random angles seldom close the loop
+        assert LIBRARY_REFUSES in seen, seen
+    elif primary == "valid:chart_q":  # random q: mostly infeasible starts
+        assert seen, seen
     else:
         assert f"refused: {JOINT_DEFECTS[primary]}" in seen, seen
 
@@ -594,9 +609,20 @@ def body_xy(draw) -> tuple[float, float]:
 
 
 @st.composite
-def endpoint(draw, what: str, defects: set[str], climb: bool):
-    """(frame, x, y, z) of a start or goal, with the defects of ``defects`` that are its."""
+def endpoint(draw, what: str, defects: set[str], climb: bool, answerable: bool = False):
+    """(frame, x, y, z) of a start or goal, with the defects of ``defects`` that are its;
+    ``answerable``: a feasible body position of the mock's component, or its q."""
     z = draw(st.one_of(st.just(0.0), FINITE))  # z is not used (it must be finite)
+    if answerable:
+        body = draw(st.sampled_from(FEASIBLE_BODIES))
+        kind = draw(st.sampled_from(["current", "world", "chart"] if what == "start" else
+                                    ["world", "chart"]))
+        if kind == "current":
+            return "", 0.0, 0.0, z
+        if kind == "world":
+            return "world", body[0], body[1], z
+        q = planner.resolve_body(library_fw(), body)
+        return CHART, float(q[0]), float(q[1]), z
     if f"{what}_frame" in defects:
         frame, x, y = draw(junk_frame()), draw(chart_q()), draw(chart_q())
     elif f"{what}_unknown_limbs" in defects:
@@ -641,8 +667,9 @@ def plan_cases(draw, primary: str | None, climb: bool = False):
         defects -= {"climb_too_high", "goal_frame"}
     if climb and "goal_frame" in defects:
         defects.discard("climb_too_high")
-    goal = draw(endpoint("goal", defects, climb))
-    start = draw(endpoint("start", defects, climb))
+    answerable = primary == "valid:answerable"
+    goal = draw(endpoint("goal", defects, climb, answerable))
+    start = draw(endpoint("start", defects, climb, answerable))
     if "tolerance" in defects:
         tol = draw(st.one_of(st.floats(-1024, -2.0**-20, width=32), NONFINITE))
     else:
@@ -703,12 +730,14 @@ def check_plan(node, case) -> str:
     return assert_refused(lines, reasons)
 
 
-@pytest.mark.parametrize("primary", [None, *sorted(PLAN_DEFECTS)])
+@pytest.mark.parametrize("primary", ["valid:answerable", "valid:any", *sorted(PLAN_DEFECTS)])
 def test_plan_requests(node, primary):
-    n = 2 * VALID_EXAMPLES if primary is None else DEFECT_EXAMPLES
+    n = VALID_EXAMPLES if is_valid(primary) else DEFECT_EXAMPLES
     seen = fuzz(plan_cases(primary), n, lambda case: check_plan(node, case))
-    if primary is None:
-        assert "plan answered" in seen, seen
+    if primary == "valid:answerable":  # feasible, connected start and goal: always a plan
+        assert set(seen) == {"plan answered"}, seen
+    elif primary == "valid:any":  # anything well-formed: a plan or a planner's refusal
+        assert seen, seen
     else:
         assert f"refused: {PLAN_DEFECTS[primary]}" in seen, seen
 
