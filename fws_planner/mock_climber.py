@@ -59,8 +59,8 @@ from msg_adapters.load import load_to_msg
 from msg_adapters.trajectory import trajectory_from_msg
 
 NODE_NAME = "fws_mock_climber"
-#: Largest distance (rad) between the configuration and a segment's first point, and
-#: largest body displacement (m) of a transfer; a segment beyond either is refused.
+#: Distance (rad) between the configuration and a segment's first point beyond which the
+#: mock warns, and the largest body displacement (m) of a transfer it accepts.
 MAX_START_JUMP, MAX_TRANSFER_MOVE = 0.05, 1e-3
 
 #: The mock's own parameters: name -> (default, description).
@@ -189,9 +189,11 @@ class MockClimber(Node):
 
     def _begin(self, m: Motion) -> None:
         """Start a segment: checked first (InputError: dropped, nothing changed), then the
-        stance of a transfer committed and published. A robot does not jump: a segment that
-        starts farther than MAX_START_JUMP from the current configuration, or a transfer that
-        would move the body by more than MAX_TRANSFER_MOVE, is refused."""
+        stance of a transfer committed and published. A transfer that would move the body by
+        more than MAX_TRANSFER_MOVE is refused (it is a plan for another stance than the
+        mock's); a segment starting more than MAX_START_JUMP from the current configuration
+        is only warned about (the planner's joint state lags the mock's by a message or
+        two) and starts with a jump."""
         seg = m.segment
         left, right = parse_chart(seg.chart)
         stance, model, body = self.stance, self.model, None
@@ -216,8 +218,8 @@ class MockClimber(Node):
             start = wrap_angle(qs[0])
         qs += np.round((start - qs[0]) / (2 * np.pi)) * 2 * np.pi  # start next to here
         jump = float(np.max(np.abs(qs[0] - start)))
-        if jump > MAX_START_JUMP:
-            raise InputError(f"trajectory in {seg.chart} starts {jump:.3f} rad from where I am")
+        if jump > MAX_START_JUMP:  # the planner's joint state lagged: jump, and say so
+            self.get_logger().warning(f"trajectory starts {jump:.3f} rad from where I am")
         if body is not None:
             self.stance, self.model, self.q = stance, model, start
             self.transfers += 1
