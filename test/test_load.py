@@ -207,6 +207,7 @@ def test_a_burst_of_requests_during_a_build_is_answered_in_full(tmp_path):
         pub_js.publish(joint_msg(["not_a_joint"], [0.0]))
         assert client.wait_for(lambda: len(done) == len(futures), 90), (
             f"{len(done)} of {len(futures)} answered\n{proc.log()[-3000:]}")
+        assert client.status_after(k, "FW ready", 30)  # said after the waiters are woken
         lines = client.snapshot("status")[k:]
         ready = next(i for i, s in enumerate(lines) if "FW ready" in s)
         heard = [i for i, s in enumerate(lines) if "joint_states refused" in s]
