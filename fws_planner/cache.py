@@ -49,6 +49,8 @@ log = logging.getLogger(__name__)
 #: Name and version written into every disk file; other values are refused.
 FORMAT_NAME = "fws_planner-force-workspace"
 FORMAT_VERSION = 1
+#: Age (s) past which a left-over temporary file is a dead writer's, not a live one's.
+STALE_TEMP_SECONDS = 600.0
 #: Leaf arrays stored on disk, with their dtypes.
 ARRAYS = {
     "level": np.int8, "index": np.int64, "label": np.int8, "d_star": np.float64,
@@ -114,6 +116,7 @@ class FwCache:
             except OSError as exc:
                 raise ParameterError("directory", str(directory), f"cannot be created: {exc}")\
                     from None
+            self._sweep_stale_temp_files()
         self._mem: OrderedDict[str, ForceWorkspace] = OrderedDict()
         self._lock = threading.Lock()
         self._building: dict[str, threading.Lock] = {}
@@ -201,6 +204,20 @@ class FwCache:
                         removed += 1
                     except OSError as exc:
                         log.warning("cannot remove %s: %s", path, exc)
+        return removed
+
+    def _sweep_stale_temp_files(self, older_than: float = STALE_TEMP_SECONDS) -> int:
+        """Remove temporary files a writer killed mid-write left behind (older than
+        ``older_than`` s, so a live writer in another process is never disturbed)."""
+        removed = 0
+        now = time.time()
+        for tmp in self.directory.glob(".fw-*.tmp"):
+            try:
+                if now - tmp.stat().st_mtime > older_than:
+                    tmp.unlink()
+                    removed += 1
+            except OSError:
+                pass
         return removed
 
     def path_for(self, key: str) -> Path | None:

@@ -201,3 +201,14 @@ def test_concurrent_requests_build_once(tmp_path):
 def test_bad_capacity_is_refused():
     with pytest.raises(ParameterError):
         FwCache(capacity=0)
+
+
+def test_a_dead_writers_temporary_files_are_swept_but_a_live_ones_kept(tmp_path):
+    old = tmp_path / ".fw-dead.tmp"
+    old.write_bytes(b"half a file")
+    an_hour_ago = os.path.getmtime(old) - 3600
+    os.utime(old, (an_hour_ago, an_hour_ago))
+    fresh = tmp_path / ".fw-live.tmp"
+    fresh.write_bytes(b"being written")
+    FwCache(directory=tmp_path)
+    assert not old.exists() and fresh.exists()
