@@ -15,7 +15,7 @@ Run from the repository root:
    storm of test/test_storm.py (a 200-message warm-up, then 1000 messages within 6 s);
    reported: the node's resident memory before and after, and the time the storm took.
 
-It replaces the block between the ``bench:load`` markers of docs/sections/reliability.md
+It replaces the block between the ``bench:load`` markers of docs/reliability.md
 with the numbers, the machine and the date.
 """
 
