@@ -44,7 +44,7 @@ from fws_planner.tree import build_force_workspace  # noqa: E402
 from msg_adapters.paths import chart_path_from_msg  # noqa: E402
 
 START, END = "<!-- bench:load:start -->", "<!-- bench:load:end -->"
-DOC = ROOT / "docs" / "sections" / "reliability.md"
+DOC = ROOT / "docs" / "reliability.md"
 
 
 def _answer_ok(resp, start, goal) -> bool:
