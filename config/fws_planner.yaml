@@ -42,6 +42,7 @@ fws_planner:
       foothold_spacing: 0.05
       resolution: 0.01
       min_margin: 0.5
+      max_rise: 5.0         # m: the highest a ~/plan_climb goal may lie above the body
 
 fws_mock_climber:
   ros__parameters:
