@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fws_planner import design_figures  # noqa: E402
-from fws_planner.bench import machine_info  # noqa: E402
+from fws_planner.bench import machine_info, replace_marked_block  # noqa: E402
 from fws_planner.params import ClimberParams  # noqa: E402
 from fws_planner.sweep import SweepSpec, parse_vary, run_sweep  # noqa: E402
 
@@ -126,7 +126,6 @@ def write_docs(s: dict) -> None:
     path = ROOT / "docs" / "design.md"
     m, pf, sec = s["machine"], s["per_fw"], s["seconds"]
     block = "\n".join([
-        START,
         f"Measured {s['date']} on {m['nproc']} cores ({m['cpu']}, Python {m['python']}; "
         f"load average {m['loadavg_before'][0]} before, {m['loadavg_after'][0]} after: the "
         f"machine was shared), `benchmarks/bench_design.py`: a {s['chart']['n']} x "
@@ -146,15 +145,9 @@ def write_docs(s: dict) -> None:
         f"{pf['one_point_on_a_worker']} s on a worker of the running cluster. Starting "
         f"the two-worker LocalCluster took {sec['cluster_start']} s. The three runs gave "
         f"identical points (every field but `seconds`): {s['identical_results']}.",
-        END,
     ])
-    text = path.read_text() if path.exists() else ""
-    if START in text and END in text:
-        text = text[: text.index(START)] + block + text[text.index(END) + len(END):]
-    else:
-        text = text.rstrip() + "\n\n" + block + "\n"
-    path.write_text(text)
-    print(f"wrote {path}")
+    if replace_marked_block(path, START, END, block):
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -38,7 +38,7 @@ import numpy as np  # noqa: E402
 import psutil  # noqa: E402
 from sensor_msgs.msg import MultiDOFJointState  # noqa: E402
 
-from fws_planner.bench import machine_info  # noqa: E402
+from fws_planner.bench import machine_info, replace_marked_block  # noqa: E402
 from fws_planner.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
 from fws_planner.tree import build_force_workspace  # noqa: E402
 from msg_adapters.paths import chart_path_from_msg  # noqa: E402
@@ -185,16 +185,6 @@ def table(load: dict, storm: dict | None, machine: dict) -> str:
     return "\n".join(lines)
 
 
-def write_doc(text: str) -> None:
-    if not DOC.is_file():
-        return
-    doc = DOC.read_text()
-    if START in doc and END in doc:
-        head, rest = doc.split(START, 1)
-        _, tail = rest.split(END, 1)
-        DOC.write_text(f"{head}{START}\n{text}\n{END}{tail}")
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--rounds", type=int, default=3)
@@ -212,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
         args.json.write_text(json.dumps({"load": load, "storm": storm, "machine": machine},
                                         indent=1))
     if not args.no_docs:
-        write_doc(text)
+        replace_marked_block(DOC, START, END, text)
     return 0
 
 

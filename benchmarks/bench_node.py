@@ -41,7 +41,7 @@ import psutil  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState, MultiDOFJointState  # noqa: E402
 
-from fws_planner.bench import machine_info  # noqa: E402
+from fws_planner.bench import machine_info, replace_marked_block  # noqa: E402
 from fws_planner.climber import PlanarClimber  # noqa: E402
 from fws_planner.node import ROBOT_DEFAULTS, robot_params  # noqa: E402
 from fws_planner.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
@@ -193,16 +193,6 @@ def table(s: dict, machine: str) -> str:
     return "\n".join(lines)
 
 
-def write_doc(text: str) -> None:
-    if not DOC.is_file():
-        return
-    doc = DOC.read_text()
-    if START in doc and END in doc:
-        head, rest = doc.split(START, 1)
-        _, tail = rest.split(END, 1)
-        DOC.write_text(f"{head}{START}\n{text}\n{END}{tail}")
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--calls", type=int, default=60)
@@ -221,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
         args.json.write_text(json.dumps({"summary": s, "raw": res, "machine": machine,
                                          "date": datetime.date.today().isoformat()}, indent=1))
     if not args.no_docs:
-        write_doc(text)
+        replace_marked_block(DOC, START, END, text)
     return 0
 
 

@@ -51,6 +51,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -1236,6 +1237,29 @@ def format_report(rep: BenchReport) -> str:
                               [[t.name, t.target, t.measured, t.met] for t in rep.targets]))
     parts.append("\nsummary: " + json.dumps(_jsonable(rep.summary)))
     return "\n".join(parts)
+
+
+def replace_marked_block(path, start: str, end: str, text: str) -> bool:
+    r"""Put ``text`` between the ``start`` and ``end`` marker lines of the file ``path``
+    (how the benchmark scripts keep measured numbers in the docs current). Returns False,
+    writing nothing, when the file or a marker is missing.
+
+    >>> import pathlib, tempfile
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "doc.md"
+    >>> _ = f.write_text("a\n<!-- s -->\nold\n<!-- e -->\nb\n")
+    >>> replace_marked_block(f, "<!-- s -->", "<!-- e -->", "new"), f.read_text()
+    (True, 'a\n<!-- s -->\nnew\n<!-- e -->\nb\n')
+    """
+    path = Path(path)
+    if not path.is_file():
+        return False
+    doc = path.read_text()
+    if start not in doc or end not in doc:
+        return False
+    head, rest = doc.split(start, 1)
+    _, tail = rest.split(end, 1)
+    path.write_text(f"{head}{start}\n{text}\n{end}{tail}")
+    return True
 
 
 def markdown_tables(doc: dict[str, Any]) -> str:
