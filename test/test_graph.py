@@ -96,10 +96,16 @@ def test_graph_cached_with_the_fw_and_released_with_it():
     assert sorted(search_graph(other).edges) == sorted(g.edges)  # same FW, same graph
     comp = components(fw)
     assert comp.shape == (fw.n_leaves,) and (comp[fw.label != FEASIBLE] == -1).all()
-    n_before = len(fwgraph._CACHE)
+    # released with it: the cache must not keep the FW (nor its graph) alive; counting the
+    # cache's entries would also count other tests' FWs that the collector frees here
+    import weakref
+
+    fw_ref, g_ref = weakref.ref(fw), weakref.ref(g)
+    assert fw in fwgraph._CACHE and other in fwgraph._CACHE
     del fw, g, comp
     gc.collect()
-    assert len(fwgraph._CACHE) == n_before - 1
+    assert fw_ref() is None and g_ref() is None
+    assert other in fwgraph._CACHE
 
 
 def test_empty_fw_gives_empty_graph():
