@@ -199,10 +199,9 @@ class SweepSpec:
         """The grid, first key slowest."""
         return [dict(p) for p in self._points]
 
-    def header(self) -> dict[str, Any]:
-        """The document without its points."""
+    def settings(self) -> dict[str, Any]:
+        """What every point of this sweep is built and measured with."""
         return {
-            "params_source": self.source,
             "params": self.params.to_dict(),
             "pose": self.pose,
             "depth": self.depth,
@@ -211,23 +210,20 @@ class SweepSpec:
             "resolution": self.resolution,
             "connectivity": self.connectivity,
             "min_component_area": self.min_component_area,
+        }
+
+    def header(self) -> dict[str, Any]:
+        """The document without its points."""
+        return {
+            "params_source": self.source,
+            **self.settings(),
             "varied": self.keys,
             "vary": {v.key: list(v.values) for v in self.varies},
         }
 
     def task(self, values: Mapping[str, float]) -> dict[str, Any]:
         """The plain-dict payload of one point for :func:`evaluate_point`."""
-        return {
-            "params": self.params.to_dict(),
-            "values": dict(values),
-            "pose": self.pose,
-            "depth": self.depth,
-            "test": self.test,
-            "elbow": self.elbow,
-            "resolution": self.resolution,
-            "connectivity": self.connectivity,
-            "min_component_area": self.min_component_area,
-        }
+        return {**self.settings(), "values": dict(values)}
 
 
 def evaluate_point(task: Mapping[str, Any]) -> dict[str, Any]:
