@@ -25,8 +25,8 @@ setup(
     entry_points={
         "console_scripts": [
             "fws = fws_planner.cli:main",
-            "fws_planner_node = fws_planner.node:main",
-            "fws_mock_climber = fws_planner.mock_climber:main",
+            "fws_planner_node = fws_planner.ros.node:main",
+            "fws_mock_climber = fws_planner.ros.mock_climber:main",
         ],
     },
 )

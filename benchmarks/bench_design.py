@@ -29,10 +29,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fws_planner import design_figures  # noqa: E402
-from fws_planner.bench import machine_info, replace_marked_block  # noqa: E402
-from fws_planner.params import ClimberParams  # noqa: E402
-from fws_planner.sweep import SweepSpec, parse_vary, run_sweep  # noqa: E402
+from fws_planner.bench.suite import machine_info, replace_marked_block  # noqa: E402
+from fws_planner.core.params import ClimberParams  # noqa: E402
+from fws_planner.design.sweep import SweepSpec, parse_vary, run_sweep  # noqa: E402
+from fws_planner.viz import design_figures  # noqa: E402
 
 START, END = "<!-- bench:design:start -->", "<!-- bench:design:end -->"
 
@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         from distributed import Client
 
         with Client(cluster) as c:
-            c.run(lambda: __import__("fws_planner.sweep"))
+            c.run(lambda: __import__("fws_planner.design.sweep"))
         t = time.perf_counter()
         warm = run_sweep(spec, tmp / "dask_warm.json", executor="dask",
                          scheduler=cluster.scheduler_address, progress=True)

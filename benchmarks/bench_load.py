@@ -38,9 +38,9 @@ import numpy as np  # noqa: E402
 import psutil  # noqa: E402
 from sensor_msgs.msg import MultiDOFJointState  # noqa: E402
 
-from fws_planner.bench import machine_info, replace_marked_block  # noqa: E402
-from fws_planner.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
-from fws_planner.tree import build_force_workspace  # noqa: E402
+from fws_planner.bench.suite import machine_info, replace_marked_block  # noqa: E402
+from fws_planner.core.tree import build_force_workspace  # noqa: E402
+from fws_planner.ros.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
 from msg_adapters.paths import chart_path_from_msg  # noqa: E402
 
 START, END = "<!-- bench:load:start -->", "<!-- bench:load:end -->"

@@ -41,13 +41,13 @@ import psutil  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState, MultiDOFJointState  # noqa: E402
 
-from fws_planner.bench import machine_info, replace_marked_block  # noqa: E402
-from fws_planner.climber import PlanarClimber  # noqa: E402
-from fws_planner.node import ROBOT_DEFAULTS, robot_params  # noqa: E402
-from fws_planner.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
-from fws_planner.planner import resolve_body  # noqa: E402
-from fws_planner.stance import Stance, reading_of  # noqa: E402
-from fws_planner.tree import build_force_workspace  # noqa: E402
+from fws_planner.bench.suite import machine_info, replace_marked_block  # noqa: E402
+from fws_planner.core.climber import PlanarClimber  # noqa: E402
+from fws_planner.core.tree import build_force_workspace  # noqa: E402
+from fws_planner.planning.planner import resolve_body  # noqa: E402
+from fws_planner.planning.stance import Stance, reading_of  # noqa: E402
+from fws_planner.ros.node import ROBOT_DEFAULTS, robot_params  # noqa: E402
+from fws_planner.ros.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
 from msg_adapters.contacts import contacts_to_msg  # noqa: E402
 from msg_adapters.joints import joint_state_to_msg  # noqa: E402
 from msg_adapters.paths import Endpoint, PlanRequest  # noqa: E402

@@ -4,8 +4,8 @@ Run: ``.venv/bin/python benchmarks/bench_planning.py [--repeats N] [--json FILE]
 
 * plan: Table 2, depth 7, the FW and its search graph built beforehand (cached); the
   paper-style A -> B pair and random feasible pairs, both weights; median wall time of
-  :func:`fws_planner.planner.plan` (target < 20 ms).
-* climb: Table 3, 2 m, depth 7: cold = a fresh :class:`~fws_planner.cache.FwCache` (every
+  :func:`fws_planner.planning.planner.plan` (target < 20 ms).
+* climb: Table 3, 2 m, depth 7: cold = a fresh :class:`~fws_planner.planning.cache.FwCache` (every
   stance FW built, graphs too; target < 5 s), warm = the same cache again (target < 0.5 s).
 """
 
@@ -24,14 +24,14 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fws_planner import ClimberParams, PlanarClimber, build_force_workspace  # noqa: E402
-from fws_planner.bench import machine_info  # noqa: E402
-from fws_planner.cache import FwCache  # noqa: E402
+from fws_planner.bench.suite import machine_info  # noqa: E402
+from fws_planner.core.robot import FEASIBLE  # noqa: E402
 from fws_planner.exceptions import PlanningError  # noqa: E402
-from fws_planner.gait import plan_climb  # noqa: E402
-from fws_planner.graph import components, search_graph  # noqa: E402
-from fws_planner.plan_figures import DEMO_A, DEMO_B  # noqa: E402
-from fws_planner.planner import plan, resolve_body  # noqa: E402
-from fws_planner.robot import FEASIBLE  # noqa: E402
+from fws_planner.planning.cache import FwCache  # noqa: E402
+from fws_planner.planning.gait import plan_climb  # noqa: E402
+from fws_planner.planning.graph import components, search_graph  # noqa: E402
+from fws_planner.planning.planner import plan, resolve_body  # noqa: E402
+from fws_planner.viz.plan_figures import DEMO_A, DEMO_B  # noqa: E402
 
 
 def machine() -> dict:

@@ -1,7 +1,7 @@
 """Force-Workspace (FW) planning for multi-limb robots that push on their surroundings.
 
 The library is pure Python + numpy: nothing here imports rclpy. The ROS 2 node lives in
-:mod:`fws_planner.node` and the message conversions in the top-level ``msg_adapters``
+:mod:`fws_planner.ros.node` and the message conversions in the top-level ``msg_adapters``
 package.
 
 Example
@@ -13,10 +13,10 @@ Example
 True
 """
 
-from fws_planner.climber import PlanarClimber
+from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.params import ClimberParams
+from fws_planner.core.tree import ForceWorkspace, build_force_workspace
 from fws_planner.exceptions import FwsError, InputError, ParameterError, PlanningError
-from fws_planner.params import ClimberParams
-from fws_planner.tree import ForceWorkspace, build_force_workspace
 
 __all__ = [
     "ClimberParams",

@@ -1,11 +1,11 @@
-"""``stance`` topic: sensor_msgs/MultiDOFJointState <-> :class:`fws_planner.stance.Contact`.
+"""``stance`` topic: sensor_msgs/MultiDOFJointState <-> :class:`~.stance.Contact`.
 
 ``joint_names`` are the limbs in contact, ``transforms[i].translation`` their contact
 points in ``world`` (m), ``wrench[i].force`` optional measured contact forces (N).
 
 Example
 -------
->>> from fws_planner.stance import Contact
+>>> from fws_planner.planning.stance import Contact
 >>> msg = contacts_to_msg([Contact("limb1", (0.0, 0.1, 0.0)), Contact("limb2", (0.3, 0.1, 0.0))])
 >>> [c.limb for c in contacts_from_msg(msg)]
 ['limb1', 'limb2']
@@ -20,13 +20,13 @@ from sensor_msgs.msg import MultiDOFJointState
 from std_msgs.msg import Header
 
 from fws_planner.exceptions import InputError
-from fws_planner.stance import WORLD, Contact
+from fws_planner.planning.stance import WORLD, Contact
 
 
 def contacts_from_msg(msg: MultiDOFJointState) -> list[Contact]:
     """The contacts of a stance message; InputError if its arrays do not match or its
     frame is not ``world`` (an empty frame_id means ``world``). Finiteness and the walls
-    are checked by :func:`fws_planner.stance.derive_stance`."""
+    are checked by :func:`fws_planner.planning.stance.derive_stance`."""
     frame = msg.header.frame_id
     if frame not in ("", WORLD):
         raise InputError(f"stance in frame {frame!r}; contact points must be in {WORLD!r}")

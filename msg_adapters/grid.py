@@ -22,9 +22,9 @@ from geometry_msgs.msg import Point, Quaternion
 from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import Header
 
-from fws_planner.bodyspace import FREE, OBSTACLE, OUT_OF_REACH, UNRESOLVED, BodyMap
+from fws_planner.core.bodyspace import FREE, OBSTACLE, OUT_OF_REACH, UNRESOLVED, BodyMap
 from fws_planner.exceptions import InputError
-from fws_planner.stance import WORLD
+from fws_planner.planning.stance import WORLD
 
 #: Occupancy value of each body-space category.
 OCCUPANCY = {FREE: 0, OBSTACLE: 100, OUT_OF_REACH: 100, UNRESOLVED: -1}

@@ -1,11 +1,11 @@
-"""``joint_states`` topic: sensor_msgs/JointState <-> :class:`fws_planner.stance.JointReading`.
+"""``joint_states`` topic: sensor_msgs/JointState <-> :class:`~.stance.JointReading`.
 
 Positions are joint angles (rad): the three joints of the active pair, or the chart
 coordinates ``q1``, ``q2`` with ``header.frame_id`` naming the chart.
 
 Example
 -------
->>> from fws_planner.stance import JointReading
+>>> from fws_planner.planning.stance import JointReading
 >>> r = JointReading(("limb1_knee", "limb1_limb2_body", "limb2_knee"), (1.0, -2.0, 0.5))
 >>> joint_state_from_msg(joint_state_to_msg(r)) == r
 True
@@ -16,7 +16,7 @@ from __future__ import annotations
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from fws_planner.stance import JointReading
+from fws_planner.planning.stance import JointReading
 
 
 def joint_state_from_msg(msg: JointState) -> JointReading:

@@ -19,7 +19,7 @@ from geometry_msgs.msg import Vector3, WrenchStamped
 from std_msgs.msg import Header
 
 from fws_planner.exceptions import InputError
-from fws_planner.stance import WORLD
+from fws_planner.planning.stance import WORLD
 
 
 def load_from_msg(msg: WrenchStamped) -> tuple[float, float, float]:

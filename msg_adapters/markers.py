@@ -1,7 +1,7 @@
 """``~/markers``: visualization_msgs/MarkerArray <-> MarkerScene (all in ``world``).
 
 Namespaces: ``cells`` (one CUBE_LIST per body-space category, id = category, colours of
-:data:`fws_planner.figures.COLOURS`), ``path`` (LINE_STRIP of the body path),
+:data:`fws_planner.viz.maps.COLOURS`), ``path`` (LINE_STRIP of the body path),
 ``transfers`` (SPHERE_LIST of the transfer points), ``robot`` (LINE_STRIP C_L, J1, X2,
 J3, C_R). A new FW's scene starts with a DELETEALL, so it replaces the old one.
 
@@ -24,7 +24,7 @@ from geometry_msgs.msg import Point, Vector3
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fws_planner.stance import WORLD
+from fws_planner.planning.stance import WORLD
 
 EMPTY = np.zeros((0, 2))
 
@@ -77,7 +77,7 @@ def markers_to_msg(scene: MarkerScene, header: Header | None = None,
         wipe.action = Marker.DELETEALL
         out.markers.append(wipe)
     if scene.cells:
-        from fws_planner.figures import COLOURS
+        from fws_planner.viz.maps import COLOURS
     for cat, xy in sorted(scene.cells.items()):
         out.markers.append(_marker(header, "cells", cat, Marker.CUBE_LIST, scene.cell_size,
                                    _colour(COLOURS[cat], 0.6), xy))

@@ -13,7 +13,7 @@ means "from the current joint_states" (:data:`None`).
 
 Example
 -------
->>> from fws_planner.chart_path import ChartPath, ChartPoint
+>>> from fws_planner.planning.chart_path import ChartPath, ChartPoint
 >>> p = ChartPath((ChartPoint("stance/limb1-limb2", (0.1, 1.2), 0.0),
 ...                ChartPoint("stance/limb1-limb2", (0.2, 1.1), 0.5)))
 >>> back = chart_path_from_msg(chart_path_to_msg(p))
@@ -32,9 +32,9 @@ from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from std_msgs.msg import Header
 
-from fws_planner.chart_path import ChartPath, ChartPoint
 from fws_planner.exceptions import InputError
-from fws_planner.stance import WORLD, parse_chart
+from fws_planner.planning.chart_path import ChartPath, ChartPoint
+from fws_planner.planning.stance import WORLD, parse_chart
 from msg_adapters.stamps import seconds_from_time, time_from_seconds
 
 

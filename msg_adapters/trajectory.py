@@ -9,7 +9,7 @@ segments, each starting after the previous one and the transfer time.
 Example
 -------
 >>> import numpy as np
->>> from fws_planner.chart_path import TrajectorySegment
+>>> from fws_planner.planning.chart_path import TrajectorySegment
 >>> s = TrajectorySegment("stance/limb1-limb2", ("a", "b", "c"), 0.0, np.array([0.0, 0.5]),
 ...                       np.zeros((2, 3)), np.ones((2, 3)))
 >>> b = trajectory_from_msg(trajectory_to_msg(s))
@@ -23,8 +23,8 @@ import numpy as np
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from fws_planner.chart_path import TrajectorySegment
 from fws_planner.exceptions import InputError
+from fws_planner.planning.chart_path import TrajectorySegment
 from msg_adapters.stamps import (
     duration_from_seconds,
     seconds_from_duration,

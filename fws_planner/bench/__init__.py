@@ -1,0 +1,1 @@
+"""The benchmark suite behind ``fws bench`` (a leaf: nothing imports it)."""

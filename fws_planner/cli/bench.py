@@ -1,0 +1,38 @@
+"""``fws bench``: the FW cell tests, a uniform LP grid and OMPL measured side by side.
+
+Prints the tables of :func:`fws_planner.bench.suite.format_report` on stdout (progress on
+stderr); ``--json FILE`` writes the full tables and the ``summary`` object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from fws_planner.bench.suite import BenchConfig, format_report, run_benchmarks
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("bench", help="benchmarks: FW build vs paper test vs LP grid, d* "
+                       "throughput, planning vs OMPL, memory")
+    p.add_argument("--quick", action="store_true",
+                   help="a short run (table1 at depths 6 and 7, the paper test at 7 only, the "
+                        "LP grid on a random subset, OMPL limited to 0.3 s); about 2 minutes")
+    p.add_argument("--json", type=Path, metavar="FILE",
+                   help="write the full tables and the summary as JSON to FILE")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = BenchConfig.quick() if args.quick else BenchConfig.full()
+    print(f"fws bench: {cfg.name} run (tables {', '.join(cfg.tables)}, depths "
+          f"{', '.join(map(str, cfg.depths))})", file=sys.stderr)
+    report = run_benchmarks(cfg, progress=True)
+    print(format_report(report))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(report.to_dict(), indent=1))
+        print(f"wrote {args.json}", file=sys.stderr)
+    return 0

@@ -1,1 +1,0 @@
-"""Sub-commands of the ``fws`` CLI: one module each, with ``add_parser`` and ``run``."""

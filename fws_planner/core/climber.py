@@ -1,0 +1,279 @@
+"""The reference robot: the planar two-limb climber braced between two walls.
+
+Implements :class:`~fws_planner.core.robot.RobotModel` for one stance (contacts at (0, 0) and
+(L, h) in the stance frame) and one pose P of limb 2. C-space: q = (q1, q2) in
+[-pi, pi)^2, both axes periodic.
+
+Example
+-------
+>>> import numpy as np
+>>> from fws_planner.core.params import ClimberParams
+>>> m = PlanarClimber(ClimberParams.from_name("table1"), pose=1)
+>>> q = m.ik_body(np.array([0.152, -0.10]))
+>>> bool(m.reach(q) > 0)
+True
+>>> [round(float(v), 6) for v in m.body_position(q)]
+[0.152, -0.1]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fws_planner.core import dual, statics
+from fws_planner.core import interval as iv
+from fws_planner.core import kinematics as kin
+from fws_planner.core.params import ClimberParams
+from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
+from fws_planner.exceptions import ParameterError
+
+
+@dataclass(frozen=True)
+class PlanarClimber:
+    """One stance of the planar climber.
+
+    Attributes
+    ----------
+    params: the robot and load (N, m, N m).
+    pose: P of limb 2: 1 elbow-down (J3 clockwise of X2 -> C_R), 2 elbow-up.
+    """
+
+    params: ClimberParams
+    pose: int = 1
+    dim: int = 2
+    lower: np.ndarray = field(default_factory=lambda: np.array([-np.pi, -np.pi]), repr=False)
+    upper: np.ndarray = field(default_factory=lambda: np.array([np.pi, np.pi]), repr=False)
+    periodic: tuple[bool, ...] = (True, True)
+    row_names: tuple[str, ...] = statics.ROW_NAMES
+    axis_names: tuple[str, ...] = ("q1", "q2")
+    #: intersect the Lipschitz reach bound with a mean-value one (False: the paper's test)
+    mean_value_reach: bool = True
+
+    def __post_init__(self) -> None:
+        if self.pose not in kin.POSE_SIGMA:
+            raise ParameterError("pose", self.pose, "must be 1 (elbow-down) or 2 (elbow-up)")
+
+    # ----------------------------------------------------------------- basics
+    @property
+    def force_scale(self) -> float:
+        """W (N): d*/W is the non-dimensional margin."""
+        return self.params.W
+
+    @property
+    def contact_right(self) -> tuple[float, float]:
+        """C_R in the stance frame (m)."""
+        return (self.params.L, self.params.h)
+
+    @property
+    def sigma(self) -> float:
+        return kin.POSE_SIGMA[self.pose]
+
+    def key(self) -> str:
+        """Stable identifier of robot parameters, load and pose (for caches)."""
+        return f"climber-{self.params.key()}-P{self.pose}"
+
+    def points(self, q):
+        """(J1, X2, J3) for q (..., 2) arrays, or for (q1, q2) Intervals."""
+        p = self.params
+        q1, q2 = (q[..., 0], q[..., 1]) if isinstance(q, np.ndarray) else q
+        J1, X2 = kin.limb1_points(q1, q2, p.a, p.b)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            J3 = kin.limb2_knee(X2, self.contact_right, p.a, p.b, self.sigma)
+        return J1, X2, J3
+
+    def body_position(self, q: np.ndarray) -> np.ndarray:
+        """X2 (..., 2) (m) in the stance frame."""
+        q = np.asarray(q, dtype=float)
+        _, X2 = kin.limb1_points(q[..., 0], q[..., 1], self.params.a, self.params.b)
+        return np.stack(X2, axis=-1)
+
+    def ik_body(self, X: np.ndarray, elbow: str = "down") -> np.ndarray:
+        """(q1, q2) of a body position X (..., 2) in the stance frame; NaN if out of reach."""
+        return kin.ik_limb1(X, self.params.a, self.params.b, elbow)
+
+    # ----------------------------------------------------------------- kinematic test
+    def reach(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        _, X2 = kin.limb1_points(q[..., 0], q[..., 1], self.params.a, self.params.b)
+        return kin.reach_margin(X2, self.contact_right, self.params.a, self.params.b)
+
+    def reach_box(self, lo: np.ndarray, hi: np.ndarray) -> iv.Interval:
+        """Enclosure of the signed reach over boxes: the paper's Lipschitz bound intersected
+        with a mean-value bound (both sound, so their intersection is).
+
+        Lipschitz (design note, section 4): |u(s) - u(t)| <= |s - t|, so X2 moves at most
+        a*w1 + b*w2 from its centre value over a box of half-widths (w1, w2), and the signed
+        distance is 1-Lipschitz in X2. With equal half-widths s/2 this is the paper's B s / 2
+        with B = a + b. It is tight when X2 moves straight at C_R and loose when it moves
+        along a circle about C_R; the mean-value bound of d = |C_R - X2| (its interval
+        gradient over the box) is tight in the second case and halves the unresolved band
+        at the edge of the workspace. ``mean_value_reach=False`` keeps the paper's alone."""
+        c = 0.5 * (lo + hi)
+        w = 0.5 * (hi - lo)
+        g = self.reach(c)
+        r = self.params.a * w[..., 0] + self.params.b * w[..., 1]
+        lip = iv.Interval(g - r, g + r)
+        if not self.mean_value_reach:
+            return lip
+        # tighter where X2 moves along the circles: the mean-value form of d = |C_R - X2|
+        # (interval gradient over the box), then g = min(d - |a - b|, a + b - d)
+        p = self.params
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q = dual.seed([iv.Interval(lo[:, 0], hi[:, 0]), iv.Interval(lo[:, 1], hi[:, 1])])
+            _, X2 = kin.limb1_points(q[0], q[1], p.a, p.b)
+            d = iv.sqrt(iv.sq(p.L - X2[0]) + iv.sq(p.h - X2[1]))
+            Xc = kin.limb1_points(c[:, 0], c[:, 1], p.a, p.b)[1]
+            dc = np.hypot(p.L - Xc[0], p.h - Xc[1])
+            de = dual.mean_value(dc, d, w)
+        inner, outer = abs(p.a - p.b), p.a + p.b
+        g_lo = np.minimum(de.lo - inner, outer - de.hi)
+        g_hi = np.minimum(de.hi - inner, outer - de.lo)
+        ok = ~(np.isnan(g_lo) | np.isnan(g_hi))
+        return iv.Interval(np.where(ok, np.maximum(lip.lo, g_lo), lip.lo),
+                           np.where(ok, np.minimum(lip.hi, g_hi), lip.hi))
+
+    # ----------------------------------------------------------------- joint ranges
+    def _joint_angles(self, q):
+        J1, X2, J3 = self.points(q)
+        q1, q2 = (q[..., 0], q[..., 1]) if isinstance(q, np.ndarray) else q
+        return kin.joint_angles(q1, q2, J1, X2, J3, self.contact_right)
+
+    def joint_ok(self, q: np.ndarray) -> np.ndarray:
+        p = self.params
+        q = np.asarray(q, dtype=float)
+        if p.joint_min is None or p.joint_max is None:
+            return np.ones(q.shape[:-1], dtype=bool)
+        ok = np.ones(q.shape[:-1], dtype=bool)
+        with np.errstate(invalid="ignore"):
+            for i, th in enumerate(self._joint_angles(q)):
+                w = kin.wrap_angle(th)
+                ok &= (w >= p.joint_min[i]) & (w <= p.joint_max[i])
+        return ok
+
+    def joint_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Exact interval for joint 1 (q2 - q1); interval-arithmetic enclosures for joints
+        2 and 3 (angles of interval vectors, bounded at the corners of their boxes)."""
+        p = self.params
+        n = lo.shape[0]
+        if p.joint_min is None or p.joint_max is None:
+            return np.full(n, FEASIBLE, dtype=np.int8)
+        box = (iv.Interval(lo[:, 0], hi[:, 0]), iv.Interval(lo[:, 1], hi[:, 1]))
+        label = np.full(n, FEASIBLE, dtype=np.int8)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for i, th in enumerate(self._joint_angles(box)):
+                lab = _range_label(th, p.joint_min[i], p.joint_max[i])
+                label = np.where(
+                    (label == INFEASIBLE) | (lab == INFEASIBLE),
+                    INFEASIBLE,
+                    np.where((label == MIXED) | (lab == MIXED), MIXED, FEASIBLE),
+                ).astype(np.int8)
+        return label
+
+    # ----------------------------------------------------------------- force rows
+    def _rows(self, J1, X2, J3):
+        p = self.params
+        return statics.closed_form_rows(
+            J1, X2, J3, p.L, p.h, p.force, p.mu_left, p.mu_right, p.tau_min, p.tau_max
+        )
+
+    def rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q = np.asarray(q, dtype=float)
+        G, R = self._rows(*self.points(q))
+        shape = q.shape[:-1]
+        G = np.stack([np.broadcast_to(np.asarray(g, dtype=float), shape) for g in G], axis=-1)
+        R = np.stack([np.broadcast_to(np.asarray(r, dtype=float), shape) for r in R], axis=-1)
+        return G, R
+
+    def rows_box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[iv.Interval, iv.Interval]:
+        box = (iv.Interval(lo[:, 0], hi[:, 0]), iv.Interval(lo[:, 1], hi[:, 1]))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            G, R = self._rows(*self.points(box))
+        n = lo.shape[0]
+
+        def stack(items):
+            los, his = [], []
+            for x in items:
+                x = x if isinstance(x, iv.Interval) else iv.Interval.point(x)
+                los.append(np.broadcast_to(x.lo, (n,)))
+                his.append(np.broadcast_to(x.hi, (n,)))
+            return iv.Interval(np.stack(los, axis=-1), np.stack(his, axis=-1))
+
+        return stack(G), stack(R)
+
+    def ratio_box(self, lo: np.ndarray, hi: np.ndarray) -> iv.Interval:
+        """Mean-value enclosures of every row's bound R/G over boxes (M, n): (M, K).
+
+        R/G at the box centre plus the interval gradient of R/G over the box times the
+        half-widths (forward-mode derivatives, :mod:`fws_planner.core.dual`). Valid where G keeps
+        its sign over the box; elsewhere the gradient enclosure is unbounded and so is the
+        result. The force test intersects it with the plain enclosure of R / G.
+        """
+        c = 0.5 * (lo + hi)
+        w = 0.5 * (hi - lo)
+        Gc, Rc = self.rows(c)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            centre = Rc / Gc
+            q = dual.seed([iv.Interval(lo[:, 0], hi[:, 0]), iv.Interval(lo[:, 1], hi[:, 1])])
+            G, R = self._rows(*self.points(tuple(q)))
+            los, his = [], []
+            for k, (g, r) in enumerate(zip(G, R)):
+                ratio = r / g
+                if isinstance(ratio, dual.Dual):
+                    enc = dual.mean_value(centre[:, k], ratio, w)
+                else:  # a constant row
+                    enc = iv.Interval(centre[:, k], centre[:, k])
+                los.append(enc.lo)
+                his.append(enc.hi)
+        return iv.Interval(np.stack(los, -1), np.stack(his, -1))
+
+    # ----------------------------------------------------------------- reference route
+    def statics_matrices(self, q: np.ndarray):
+        """A (3, 4), rhs (3,), H (10, 4), k (10,) at one configuration q (2,)."""
+        p = self.params
+        J1, X2, J3 = (tuple(float(v) for v in pt) for pt in self.points(np.asarray(q, float)))
+        A, rhs = statics.equilibrium(X2, self.contact_right, p.force)
+        T = statics.torque_matrix(J1, X2, J3, self.contact_right)
+        H, k = statics.constraint_matrix(T, p.mu_left, p.mu_right, p.tau_min, p.tau_max)
+        return A, rhs, H, k
+
+    def lp_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        g, r, _, _ = statics.reference_rows(*self.statics_matrices(q))
+        return g, r
+
+    # ----------------------------------------------------------------- reporting
+    def contact_report(self, q: np.ndarray, lam: np.ndarray) -> dict[str, np.ndarray]:
+        """Wall forces (N), joint torques (N m) and friction ratios at squeeze ``lam``.
+
+        Returns a dict of arrays: ``f_left``, ``f_right`` (..., 2), ``torques`` (..., 3),
+        ``friction_ratio`` (..., 2) (tangential / normal, left then right).
+        """
+        p = self.params
+        q = np.asarray(q, dtype=float)
+        J1, X2, J3 = self.points(q)
+        fL, fR = statics.contact_forces(X2, np.asarray(lam, float), p.L, p.h, p.force)
+        tau = statics.torques(J1, X2, J3, fL, fR, p.L, p.h)
+        return {
+            "f_left": fL,
+            "f_right": fR,
+            "torques": tau,
+            "friction_ratio": statics.friction_ratios(fL, fR),
+        }
+
+
+def _range_label(th: iv.Interval, jmin: float, jmax: float) -> np.ndarray:
+    """Label of an (unwrapped) angle interval against the range [jmin, jmax] mod 2 pi."""
+    width = th.hi - th.lo
+    shift = 2 * np.pi * np.floor((th.mid + np.pi) / (2 * np.pi))
+    lo, hi = th.lo - shift, th.hi - shift  # centre now in [-pi, pi)
+    inside = (lo >= jmin) & (hi <= jmax)
+    # disjoint from [jmin, jmax] + 2 pi k for k = -1, 0, 1 (width < 2 pi)
+    disjoint = np.ones_like(inside)
+    for k in (-1, 0, 1):
+        a, b = jmin + 2 * np.pi * k, jmax + 2 * np.pi * k
+        disjoint &= (hi < a) | (lo > b)
+    ok = np.isfinite(width) & (width < 2 * np.pi)
+    return np.where(
+        ok & inside, FEASIBLE, np.where(ok & disjoint, INFEASIBLE, MIXED)
+    ).astype(np.int8)

@@ -1,0 +1,247 @@
+"""Parameters of the planar two-wall climber, with validation.
+
+Units: W in newtons (N), lengths in metres (m), torques in newton-metres (N m),
+friction coefficients and angles dimensionless / radians.
+
+Example
+-------
+>>> p = ClimberParams.from_name("table1")
+>>> p.W, p.a, p.L
+(37.81, 0.152, 0.304)
+>>> q = p.with_overrides({"tau_max": "6", "tau_min": "-6"})
+>>> q.tau_max
+(6.0, 6.0, 6.0)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from fws_planner.exceptions import ParameterError
+
+#: Names of the shipped parameter sets (files ``config/<name>.yaml``).
+NAMED_SETS = ("table1", "table2", "table3")
+
+#: Keys accepted by :meth:`ClimberParams.with_overrides` and parameter files.
+OVERRIDE_KEYS = (
+    "W", "a", "b", "L", "h", "mu_left", "mu_right", "mu", "tau_max", "tau_min",
+    "joint_min", "joint_max", "load",
+)
+
+Triple = tuple[float, float, float]
+
+
+def config_dir() -> Path:
+    """Directory holding the shipped YAML files (source tree, or ``share/fws_planner/config``).
+
+    >>> (config_dir() / "table1.yaml").is_file()
+    True
+    """
+    import sys
+
+    here = Path(__file__).resolve().parent
+    share = Path(sys.prefix) / "share" / "fws_planner" / "config"
+    candidates = [here.parents[1] / "config", share]
+    try:  # a colcon install on a ROS machine
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory("fws_planner")) / "config")
+    except Exception:
+        pass
+    for c in candidates:
+        if (c / "table1.yaml").is_file():
+            return c
+    raise FileNotFoundError(f"fws_planner config directory not found in {candidates}")
+
+
+def finite_number(key: str, value: object) -> float:
+    """``value`` as a finite float, or a ParameterError naming ``key``."""
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(key, value, "not a number") from None
+    if not math.isfinite(x):
+        raise ParameterError(key, value, "must be a finite number")
+    return x
+
+
+def _triple(key: str, value: object) -> Triple:
+    """One number for all three joints, or three numbers (list or comma-separated string)."""
+    if isinstance(value, str):
+        parts = [p for p in value.split(",") if p.strip()]
+    elif isinstance(value, (list, tuple)):
+        parts = list(value)
+    else:
+        parts = [value]
+    if len(parts) == 1:
+        x = finite_number(key, parts[0])
+        return (x, x, x)
+    if len(parts) != 3:
+        raise ParameterError(key, value, "give one number for all three joints or three numbers")
+    return tuple(finite_number(key, p) for p in parts)  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class ClimberParams:
+    """The planar climber of the design note, section 2.
+
+    Attributes
+    ----------
+    W: body weight (N), applied at joint 2 as (0, -W) unless ``load`` is given.
+    a: length of the link touching the wall, both limbs (m).
+    b: length of the link at the body, both limbs (m).
+    L: wall separation (m).
+    h: height of the right contact above the left one (m).
+    mu_left, mu_right: Coulomb friction coefficients of the walls (-).
+    tau_max, tau_min: actuator torque limits of joints 1, 2, 3 (N m).
+    joint_min, joint_max: optional joint ranges of joints 1, 2, 3 (rad), relative angles.
+    load: optional external wrench on the body (Fx N, Fy N, Mz N m) in ``world``.
+    """
+
+    W: float
+    a: float
+    b: float
+    L: float
+    h: float = 0.0
+    mu_left: float = 0.8
+    mu_right: float = 0.8
+    tau_max: Triple = (5.74, 5.74, 5.74)
+    tau_min: Triple = (-5.74, -5.74, -5.74)
+    joint_min: Triple | None = None
+    joint_max: Triple | None = None
+    load: Triple | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        for key in ("W", "a", "b", "L", "h", "mu_left", "mu_right"):
+            object.__setattr__(self, key, finite_number(key, getattr(self, key)))
+        for key in ("W", "a", "b", "L"):
+            if getattr(self, key) <= 0.0:
+                raise ParameterError(key, getattr(self, key), "must be positive")
+        for key in ("mu_left", "mu_right"):
+            if getattr(self, key) < 0.0:
+                raise ParameterError(key, getattr(self, key), "friction cannot be negative")
+        for key in ("tau_max", "tau_min", "joint_min", "joint_max", "load"):
+            v = getattr(self, key)
+            if v is not None:
+                object.__setattr__(self, key, _triple(key, v))
+        for i in range(3):
+            if self.tau_min[i] > self.tau_max[i]:
+                raise ParameterError(
+                    "tau_min", self.tau_min, f"joint {i + 1}: tau_min > tau_max {self.tau_max[i]}"
+                )
+        if (self.joint_min is None) != (self.joint_max is None):
+            raise ParameterError("joint_min", self.joint_min, "give joint_min and joint_max")
+        if self.joint_min is not None and self.joint_max is not None:
+            for i in range(3):
+                lo, hi = self.joint_min[i], self.joint_max[i]
+                if not (-math.pi <= lo < hi <= math.pi):
+                    raise ParameterError(
+                        "joint_min", (lo, hi), f"joint {i + 1}: need -pi <= min < max <= pi"
+                    )
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], source: str = "parameters") -> ClimberParams:
+        """Build from a mapping of keys to values; unknown keys are refused."""
+        known = {f.name for f in fields(cls)}
+        data = dict(data)
+        if "mu" in data:
+            mu = data.pop("mu")
+            data.setdefault("mu_left", mu)
+            data.setdefault("mu_right", mu)
+        for k in data:
+            if k not in known:
+                raise ParameterError(
+                    k, data[k], f"unknown key in {source}; known: {sorted(known)}"
+                )
+        for k in ("W", "a", "b", "L"):
+            if k not in data:
+                raise ParameterError(k, None, f"missing from {source}")
+        return cls(**data)
+
+    @classmethod
+    def from_name(cls, name: str) -> ClimberParams:
+        """One of the shipped sets ``table1``, ``table2``, ``table3``."""
+        if name not in NAMED_SETS:
+            raise ParameterError("params", name, f"unknown set; choose one of {NAMED_SETS}")
+        return cls.from_file(config_dir() / f"{name}.yaml")
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> ClimberParams:
+        """A YAML (or JSON) file of keys as in ``config/table1.yaml``."""
+        p = Path(path)
+        if not p.is_file():
+            raise ParameterError("params", str(path), "no such file and not a named set")
+        try:
+            data = yaml.safe_load(p.read_text())
+        except yaml.YAMLError as exc:
+            raise ParameterError("params", str(path), f"not valid YAML: {exc}") from None
+        if not isinstance(data, dict):
+            raise ParameterError("params", str(path), "file must hold a mapping of keys")
+        if "params" in data and isinstance(data["params"], dict):  # a map/plan JSON output
+            data = data["params"]
+        return cls.from_mapping(data, source=str(path))
+
+    @classmethod
+    def resolve(cls, name_or_file: str) -> ClimberParams:
+        """A named set or a file path."""
+        if name_or_file in NAMED_SETS:
+            return cls.from_name(name_or_file)
+        return cls.from_file(name_or_file)
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> ClimberParams:
+        """A copy with ``KEY=VALUE`` overrides applied (values may be strings).
+
+        >>> ClimberParams.from_name("table1").with_overrides({"mu": "0.5"}).mu_right
+        0.5
+        """
+        changes: dict[str, Any] = {}
+        for key, value in overrides.items():
+            if key not in OVERRIDE_KEYS:
+                raise ParameterError(key, value, f"unknown key; known: {', '.join(OVERRIDE_KEYS)}")
+            if key == "mu":
+                changes["mu_left"] = changes["mu_right"] = finite_number(key, value)
+            elif key in ("tau_max", "tau_min", "joint_min", "joint_max", "load"):
+                changes[key] = _triple(key, value)
+            else:
+                changes[key] = finite_number(key, value)
+        return replace(self, **changes)
+
+    # ----------------------------------------------------------------- derived values
+    @property
+    def force(self) -> Triple:
+        """The load wrench on the body (Fx N, Fy N, Mz N m); by default the weight."""
+        return self.load if self.load is not None else (0.0, -self.W, 0.0)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict (tuples become lists)."""
+        d = asdict(self)
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+
+    def key(self) -> str:
+        """A stable hex digest of every value, for cache keys."""
+        blob = json.dumps(self.to_dict(), sort_keys=True).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def parse_set_args(items: list[str] | None) -> dict[str, str]:
+    """Parse repeated ``KEY=VALUE`` strings (the CLI's ``--set``) into a dict.
+
+    >>> parse_set_args(["W=10", "tau_max=1,2,3"])
+    {'W': '10', 'tau_max': '1,2,3'}
+    """
+    out: dict[str, str] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ParameterError(item, None, "expected KEY=VALUE")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out

@@ -1,0 +1,80 @@
+"""The small interface between a robot model and the tree, margin and planner.
+
+A model describes one stance of one robot: a box-shaped configuration space, a signed
+kinematic reach, optional joint ranges, and the force constraints written in the
+coordinates of the (here one-dimensional) null space of its equilibrium matrix:
+
+    G_k(q) * lam <= R_k(q),   k = 1..K,   lam in newtons along an orthonormal basis.
+
+A new robot adds a module implementing :class:`RobotModel`; neither the tree nor the
+planner changes. :mod:`fws_planner.core.climber` is the reference robot and
+:mod:`fws_planner.core.analytic` an n-dimensional test model.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from fws_planner.core.interval import Interval
+
+#: Cell labels, as stored in the tree's ``label`` array.
+INFEASIBLE, FEASIBLE, MIXED = 0, 1, 2
+LABEL_NAMES = {INFEASIBLE: "infeasible", FEASIBLE: "feasible", MIXED: "mixed"}
+
+#: Binding codes below zero are not force rows.
+BIND_NONE, BIND_KINEMATIC, BIND_JOINT = -1, -2, -3
+
+
+@runtime_checkable
+class RobotModel(Protocol):
+    """What the tree, the margin routes and the planner need from a robot (one stance)."""
+
+    #: Dimension n of the configuration space.
+    dim: int
+    #: Root box of the configuration space, arrays of shape (n,) (rad).
+    lower: np.ndarray
+    upper: np.ndarray
+    #: Per axis: whether the axis wraps around (period ``upper - lower``).
+    periodic: tuple[bool, ...]
+    #: Name of each force row (length K), e.g. ``"actuator_1"``; rows may share a name.
+    row_names: tuple[str, ...]
+    #: Force scale (N) that makes d* non-dimensional (the climber's weight W).
+    force_scale: float
+
+    def body_position(self, q: np.ndarray) -> np.ndarray:
+        """Body position for configurations ``q`` of shape (..., n): shape (..., 2) (m)."""
+        ...
+
+    def reach(self, q: np.ndarray) -> np.ndarray:
+        """Signed kinematic margin (m): > 0 inside the kinematic workspace, shape (...)."""
+        ...
+
+    def reach_box(self, lo: np.ndarray, hi: np.ndarray) -> Interval:
+        """Enclosure of :meth:`reach` over boxes ``[lo, hi]`` of shape (M, n)."""
+        ...
+
+    def joint_ok(self, q: np.ndarray) -> np.ndarray:
+        """True where every joint is inside its range, shape (...)."""
+        ...
+
+    def joint_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Label (INFEASIBLE/FEASIBLE/MIXED) of the joint-range test over boxes (M, n)."""
+        ...
+
+    def rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Force rows (G, R) at configurations ``q`` (..., n): two arrays (..., K).
+
+        Only meaningful where :meth:`reach` > 0.
+        """
+        ...
+
+    def rows_box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[Interval, Interval]:
+        """Enclosures of G and R over boxes (M, n) lying inside the kinematic workspace."""
+        ...
+
+    def lp_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reference route: rows (K, k) and right-hand sides (K,) at one configuration,
+        derived independently (e.g. from the equilibrium matrix by pinv / null_space)."""
+        ...

@@ -1,0 +1,373 @@
+"""The 2^n-tree Force-Workspace: subdivision, labels, merge, point location, JSON.
+
+The root box is the model's C-space box. A cell at level l has integer coordinates
+``index`` in [0, 2^l)^n and side ``(upper - lower) / 2^l``. Building proceeds level by
+level, testing every box of a level in one vectorised call per test (kinematic, joint
+range, force), so the cost is a handful of numpy calls per level, not a solver per cell.
+Mixed boxes are split into 2^n children down to ``depth``; mixed leaves at ``depth`` stay
+mixed (unresolved) and are never planned through.
+
+Each leaf stores its d* at the centre (N; NaN where the centre is out of reach) and what
+binds there: ``kinematic``, ``joint_limit`` or the force rows of the binding pair, so an
+obstacle can be explained as the paper explains its A, B and C.
+
+Example
+-------
+>>> from fws_planner import ClimberParams, PlanarClimber
+>>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), depth=5)
+>>> sorted(fw.stats.count)
+['feasible', 'infeasible', 'mixed']
+>>> int(fw.label_at([[0.0, 1.4]])[0]) in (0, 1, 2)
+True
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fws_planner.core import celltests, margin
+from fws_planner.core.robot import (
+    BIND_JOINT,
+    BIND_KINEMATIC,
+    BIND_NONE,
+    FEASIBLE,
+    INFEASIBLE,
+    LABEL_NAMES,
+    MIXED,
+)
+from fws_planner.exceptions import ParameterError
+
+#: Deepest tree accepted (2^(n*depth) finest cells).
+MAX_DEPTH = 12
+#: Revision of the cell tests: bump whenever a change could alter the labels a build
+#: gives, so that FWs cached on disk by an older engine are rebuilt, not served.
+ENGINE_VERSION = 3
+
+
+@dataclass(frozen=True)
+class TreeStats:
+    """Counts and timing of one build.
+
+    Attributes
+    ----------
+    count: leaves per label name.
+    d_star_evaluations: configurations or boxes whose d* (or force bounds) were evaluated.
+    boxes_tested: boxes that went through the cell tests.
+    seconds: wall time of the build (s).
+    """
+
+    count: dict[str, int]
+    d_star_evaluations: int
+    boxes_tested: int
+    seconds: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "count": dict(self.count),
+            "d_star_evaluations": self.d_star_evaluations,
+            "boxes_tested": self.boxes_tested,
+            "seconds": self.seconds,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class ForceWorkspace:
+    """A built FW: leaves of the 2^n-tree as parallel arrays (one row per leaf).
+
+    Attributes
+    ----------
+    model: the robot model (one stance, one pose).
+    depth: finest level.
+    test: force test used, ``"default"`` or ``"paper"``.
+    level: (N,) level of each leaf.
+    index: (N, n) integer coordinates of each leaf at its level.
+    label: (N,) INFEASIBLE / FEASIBLE / MIXED.
+    d_star: (N,) d* at the leaf centre (N), NaN out of reach.
+    upper_row, lower_row: (N,) binding rows at the centre (-1 where none).
+    binding: (N,) code: BIND_KINEMATIC, BIND_JOINT, a force row index, or BIND_NONE.
+    stats: build statistics.
+    """
+
+    model: Any
+    depth: int
+    test: str
+    level: np.ndarray
+    index: np.ndarray
+    label: np.ndarray
+    d_star: np.ndarray
+    upper_row: np.ndarray
+    lower_row: np.ndarray
+    binding: np.ndarray
+    stats: TreeStats
+    _locator: dict = field(default_factory=dict, repr=False)
+
+    # ----------------------------------------------------------------- geometry
+    @property
+    def n_leaves(self) -> int:
+        return int(self.level.shape[0])
+
+    def side(self, level: np.ndarray | int) -> np.ndarray:
+        """Side lengths (..., n) (rad) of cells at ``level``."""
+        span = self.model.upper - self.model.lower
+        return span / (2.0 ** np.asarray(level, dtype=float))[..., None]
+
+    @property
+    def lo(self) -> np.ndarray:
+        return self.model.lower + self.index * self.side(self.level)
+
+    @property
+    def hi(self) -> np.ndarray:
+        return self.lo + self.side(self.level)
+
+    @property
+    def centres(self) -> np.ndarray:
+        return self.lo + 0.5 * self.side(self.level)
+
+    def binding_names(self) -> list[str | None]:
+        """Per leaf: ``kinematic``, ``joint_limit``, the binding force row, or None."""
+        return [binding_name(self.model, int(b)) for b in self.binding]
+
+    # ----------------------------------------------------------------- point location
+    def locate(self, q: np.ndarray) -> np.ndarray:
+        """Leaf index of each configuration q (..., n); angles are wrapped into the box."""
+        q = np.asarray(q, dtype=float)
+        shape = q.shape[:-1]
+        q = wrap_into(self.model, q.reshape(-1, self.model.dim))
+        locator = self._locator or self._build_locator()
+        out = np.full(q.shape[0], -1, dtype=np.int64)
+        for lev, (keys, rows) in locator.items():
+            m = 1 << lev
+            idx = np.floor((q - self.model.lower) / self.side(lev)).astype(np.int64)
+            idx = np.clip(idx, 0, m - 1)
+            key = linear_index(idx, m)
+            pos = np.searchsorted(keys, key)
+            pos = np.clip(pos, 0, len(keys) - 1)
+            hit = keys[pos] == key
+            out = np.where(hit & (out < 0), rows[pos], out)
+        return out.reshape(shape)
+
+    def label_at(self, q: np.ndarray) -> np.ndarray:
+        """Label of the leaf containing each q (..., n)."""
+        return self.label[self.locate(q)]
+
+    def _build_locator(self) -> dict:
+        """Sorted keys per level. Built whole, then published by one reference swap, so a
+        thread never sees a half-built table (two threads may both build it: harmless)."""
+        table = {}
+        for lev in np.unique(self.level):
+            rows = np.nonzero(self.level == lev)[0]
+            keys = linear_index(self.index[rows], 1 << int(lev))
+            order = np.argsort(keys)
+            table[int(lev)] = (keys[order], rows[order])
+        object.__setattr__(self, "_locator", table)
+        return table
+
+    # ----------------------------------------------------------------- export
+    def cells(self) -> list[dict[str, Any]]:
+        """JSON-ready list of ``{"lo", "hi", "label", "d_star", "binding"}`` (joint space, rad)."""
+        lo, hi = self.lo, self.hi
+        names = self.binding_names()
+        out = []
+        for i in range(self.n_leaves):
+            d = float(self.d_star[i])
+            out.append({
+                "lo": [float(v) for v in lo[i]],
+                "hi": [float(v) for v in hi[i]],
+                "label": LABEL_NAMES[int(self.label[i])],
+                "d_star": d if np.isfinite(d) else None,
+                "binding": names[i],
+            })
+        return out
+
+    def area(self, label: int) -> float:
+        """Total C-space volume (rad^n) of leaves with ``label``."""
+        vol = np.prod(self.side(self.level), axis=-1)
+        return float(vol[self.label == label].sum())
+
+
+def binding_name(model, code: int) -> str | None:
+    if code == BIND_KINEMATIC:
+        return "kinematic"
+    if code == BIND_JOINT:
+        return "joint_limit"
+    if code < 0:
+        return None
+    return model.row_names[code]
+
+
+def wrap_into(model, q: np.ndarray) -> np.ndarray:
+    """Wrap the periodic axes of q into [lower, upper)."""
+    q = np.array(q, dtype=float, copy=True)
+    span = model.upper - model.lower
+    for j, per in enumerate(model.periodic):
+        if per:
+            q[..., j] = model.lower[j] + np.mod(q[..., j] - model.lower[j], span[j])
+    return q
+
+
+def linear_index(idx: np.ndarray, m: int) -> np.ndarray:
+    """Row-major linear index of integer coordinates ``idx`` (M, n) in [0, m)^n."""
+    key = np.zeros(idx.shape[0], dtype=np.int64)
+    for j in range(idx.shape[1]):
+        key = key * m + idx[:, j]
+    return key
+
+
+def pick_binding(model, upper_row: np.ndarray, lower_row: np.ndarray) -> np.ndarray:
+    """One row per pair: the actuator member of a binding pair if there is one, else the
+    upper row (or the lower one where there is no upper). Obstacle A of the paper (actuator
+    1 against left-wall friction) is then attributed to ``actuator_1``."""
+    names = np.array(list(model.row_names) + [""], dtype=object)
+    is_act = np.array([n.startswith("actuator") for n in names])
+    u = np.where(upper_row >= 0, upper_row, len(names) - 1)
+    lw = np.where(lower_row >= 0, lower_row, len(names) - 1)
+    choice = np.where(is_act[lw] & ~is_act[u], lower_row, np.where(upper_row >= 0, upper_row,
+                                                                   lower_row))
+    return choice.astype(np.int16)
+
+
+def centre_margins(model, centres: np.ndarray):
+    """d*, binding rows and binding code at leaf centres, all vectorised."""
+    res = margin.evaluate(model, centres)
+    reach = model.reach(centres)
+    joint = model.joint_ok(centres)
+    binding = pick_binding(model, res.upper_row, res.lower_row)
+    binding = np.where(reach <= 0, BIND_KINEMATIC, np.where(~joint, BIND_JOINT, binding))
+    binding = np.where(np.isnan(res.d_star) & (reach > 0), BIND_NONE, binding)
+    return res, binding.astype(np.int16)
+
+
+def build_force_workspace(
+    model,
+    depth: int = 6,
+    test: str = "default",
+    merge: bool = False,
+    progress: bool = False,
+    split: int = 2,
+) -> ForceWorkspace:
+    """Build the FW of ``model`` down to ``depth`` (cells of side span / 2^depth).
+
+    Parameters
+    ----------
+    model: a :class:`~fws_planner.core.robot.RobotModel`.
+    depth: finest level (>= 0).
+    test: ``"default"`` (rigorous interval bounds) or ``"paper"`` (centre LP + local search).
+    merge: merge equal-labelled siblings after subdivision.
+    progress: show a progress bar on stderr when the build takes more than a second.
+    split: sub-boxes per axis the default force test bounds separately (1 = none).
+    """
+    if not isinstance(depth, (int, np.integer)) or not 0 <= depth <= MAX_DEPTH:
+        raise ParameterError("depth", depth, f"must be an integer in 0..{MAX_DEPTH}")
+    if test not in celltests.FORCE_TESTS:
+        raise ParameterError("test", test, f"choose one of {celltests.FORCE_TESTS}")
+    t0 = time.perf_counter()
+    n = model.dim
+    offsets = np.array(list(itertools.product((0, 1), repeat=n)), dtype=np.int64)
+    idx = np.zeros((1, n), dtype=np.int64)
+    levels, indices, labels = [], [], []
+    evaluations = tested = 0
+    bar = _progress(depth + 1, progress)
+    span = model.upper - model.lower
+    for lev in range(depth + 1):
+        side = span / 2.0**lev
+        lo = model.lower + idx * side
+        hi = lo + side
+        tested += lo.shape[0]
+        lab = celltests.kinematic_test(model, lo, hi)
+        kin_ok = lab == FEASIBLE
+        joint = np.full(lo.shape[0], FEASIBLE, dtype=np.int8)
+        if kin_ok.any():
+            joint[kin_ok] = celltests.joint_test(model, lo[kin_ok], hi[kin_ok])
+        lab = np.where(kin_ok & (joint == INFEASIBLE), INFEASIBLE, lab).astype(np.int8)
+        todo = kin_ok & (joint != INFEASIBLE)
+        if todo.any():
+            if test == "default":
+                force = celltests.force_test(model, lo[todo], hi[todo], split=split)
+                evaluations += int(todo.sum())
+            else:
+                force, ev = celltests.force_test_paper(model, lo[todo], hi[todo])
+                evaluations += ev
+            combined = np.where(
+                force == INFEASIBLE, INFEASIBLE,
+                np.where((force == FEASIBLE) & (joint[todo] == FEASIBLE), FEASIBLE, MIXED),
+            )
+            lab[todo] = combined
+        final = lab != MIXED if lev < depth else np.ones_like(lab, dtype=bool)
+        levels.append(np.full(int(final.sum()), lev, dtype=np.int8))
+        indices.append(idx[final])
+        labels.append(lab[final])
+        parents = idx[~final]
+        idx = (parents[:, None, :] * 2 + offsets[None, :, :]).reshape(-1, n)
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(level=lev, boxes=int(lo.shape[0]), refresh=False)
+        if idx.shape[0] == 0:
+            if bar is not None:
+                bar.update(depth - lev)
+            break
+    if bar is not None:
+        bar.close()
+    level = np.concatenate(levels)
+    index = np.concatenate(indices).reshape(-1, n)
+    label = np.concatenate(labels).astype(np.int8)
+    if merge:
+        level, index, label = _merge(level, index, label, n)
+    fw = _finish(model, depth, test, level, index, label, evaluations, tested, t0)
+    if merge:
+        # a merged infeasible cell keeps one binding; recompute at the merged centres
+        pass
+    return fw
+
+
+def _finish(model, depth, test, level, index, label, evaluations, tested, t0) -> ForceWorkspace:
+    span = model.upper - model.lower
+    centres = model.lower + (index + 0.5) * (span / (2.0 ** level.astype(float))[:, None])
+    res, binding = centre_margins(model, centres)
+    evaluations += int(centres.shape[0])
+    count = {name: int((label == code).sum()) for code, name in LABEL_NAMES.items()}
+    stats = TreeStats(count, evaluations, int(tested), time.perf_counter() - t0)
+    return ForceWorkspace(
+        model=model, depth=depth, test=test, level=level, index=index, label=label,
+        d_star=res.d_star, upper_row=res.upper_row.astype(np.int16),
+        lower_row=res.lower_row.astype(np.int16), binding=binding, stats=stats,
+    )
+
+
+def _merge(level, index, label, n):
+    """Merge complete sets of 2^n equal-labelled (feasible or infeasible) siblings."""
+    level, index, label = level.copy(), index.copy(), label.copy()
+    k = 1 << n
+    for lev in range(int(level.max(initial=0)), 0, -1):
+        at = np.nonzero((level == lev) & (label != MIXED))[0]
+        if at.size == 0:
+            continue
+        parent = index[at] // 2
+        m = 1 << (lev - 1)
+        key = linear_index(parent, m) * 3 + label[at]
+        _uniq, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+        full = counts[inverse] == k
+        if not full.any():
+            continue
+        drop = at[full]
+        first = np.unique(inverse[full], return_index=True)[1]
+        new_idx = parent[full][first]
+        new_lab = label[drop][first]
+        keep = np.ones(level.shape[0], dtype=bool)
+        keep[drop] = False
+        level = np.concatenate([level[keep], np.full(new_idx.shape[0], lev - 1, np.int8)])
+        index = np.concatenate([index[keep], new_idx])
+        label = np.concatenate([label[keep], new_lab])
+    return level, index, label
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="FW levels", unit="level", delay=1.0, leave=False)

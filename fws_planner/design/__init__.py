@@ -1,0 +1,1 @@
+"""Design studies: non-dimensional design keys, body-space measures, parameter sweeps."""

@@ -1,0 +1,434 @@
+"""Design sweeps: a grid of design points, one FW and its measures per point.
+
+A sweep takes a base :class:`~fws_planner.core.params.ClimberParams` and one or more varied
+keys (``--vary KEY=V1,V2,...`` or ``--vary KEY=LO:HI:N``; several make a grid, the
+first key varying slowest). Each point resolves its values with
+:func:`fws_planner.design.measures.apply_values`, builds the FW and measures it in body space
+(:func:`fws_planner.design.measures.measure`).
+
+Executors
+---------
+* ``local``: the points one after another in this process.
+* ``dask``: the points as tasks on a ``dask.distributed`` cluster, at a given scheduler
+  address or on a :class:`distributed.LocalCluster` this module starts (worker
+  processes, one thread each, every socket on 127.0.0.1) and closes. Results stream
+  back with ``as_completed``. A task is a plain dict and a point is a plain dict, so any
+  worker with the same fws_planner installed can run it; the numbers are bit-identical
+  to the local executor's (the same deterministic numpy code).
+
+Output
+------
+The document (see :meth:`SweepSpec.header`) is rewritten atomically (temporary file in
+the same directory, then ``os.replace``) after every finished point, so an interrupted
+sweep leaves a valid file with every finished point, and ``resume=True`` skips the
+points already in it (matched on their values; the file must be for the same
+parameters, pose, depth and measure settings).
+
+Example
+-------
+>>> [v.values for v in parse_vary(["i_nd=0.4,0.5", "a_nd=0.4:0.6:3"])]
+[(0.4, 0.5), (0.4, 0.5, 0.6)]
+>>> len(grid(parse_vary(["i_nd=0.4,0.5", "a_nd=0.4:0.6:3"])))
+6
+"""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.params import ClimberParams
+from fws_planner.core.tree import MAX_DEPTH, build_force_workspace
+from fws_planner.design import measures as design
+from fws_planner.exceptions import InputError, ParameterError
+
+#: Executors of :func:`run_sweep`.
+EXECUTORS = ("local", "dask")
+#: Largest grid accepted (points).
+MAX_POINTS = 1_000_000
+#: Header keys that must agree for ``--resume`` to reuse a file's points.
+RESUME_KEYS = ("params", "pose", "depth", "test", "elbow", "resolution", "connectivity",
+               "min_component_area", "varied")
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One varied key and its values (in the key's units: see :mod:`.measures`)."""
+
+    key: str
+    values: tuple[float, ...]
+
+
+def _number(text: str, item: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise InputError(f"--vary {item}: {text!r} is not a number") from None
+    if not math.isfinite(x):
+        raise InputError(f"--vary {item}: {text!r} is not a finite number")
+    return x
+
+
+def parse_vary(items: Sequence[str]) -> tuple[Vary, ...]:
+    """Parse ``KEY=V1,V2,...`` and ``KEY=LO:HI:N`` (N values from LO to HI inclusive).
+
+    >>> parse_vary(["mu=0.5:0.8:4"])[0].values
+    (0.5, 0.6, 0.7, 0.8)
+    """
+    out: list[Vary] = []
+    if not items:
+        raise InputError("give at least one --vary KEY=V1,V2,... or KEY=LO:HI:N")
+    for item in items:
+        if "=" not in item:
+            raise InputError(f"--vary {item!r}: expected KEY=V1,V2,... or KEY=LO:HI:N")
+        key, spec = (s.strip() for s in item.split("=", 1))
+        if key not in design.DESIGN_KEYS:
+            raise InputError(f"--vary {item!r}: unknown key {key!r}; known: "
+                             f"{', '.join(design.DESIGN_KEYS)}")
+        if any(v.key == key for v in out):
+            raise InputError(f"--vary {item!r}: key {key!r} is varied twice")
+        if ":" in spec:
+            parts = spec.split(":")
+            if len(parts) != 3:
+                raise InputError(f"--vary {item!r}: a range is LO:HI:N")
+            lo, hi = _number(parts[0], item), _number(parts[1], item)
+            try:
+                n = int(parts[2])
+            except ValueError:
+                raise InputError(f"--vary {item!r}: N={parts[2]!r} is not an integer") from None
+            if n < 1:
+                raise InputError(f"--vary {item!r}: N must be at least 1")
+            if n == 1 and lo != hi:
+                raise InputError(f"--vary {item!r}: N=1 needs LO == HI")
+            # 12 significant digits: 0.3:0.75:10 gives 0.35, not 0.35000000000000003
+            values = tuple(float(f"{v:.12g}") for v in np.linspace(lo, hi, n))
+        else:
+            parts = [p.strip() for p in spec.split(",")]
+            if not spec.strip() or any(not p for p in parts):
+                raise InputError(f"--vary {item!r}: empty value in the list")
+            values = tuple(_number(p, item) for p in parts)
+        if len(set(values)) != len(values):
+            raise InputError(f"--vary {item!r}: repeated value")
+        out.append(Vary(key, values))
+    return tuple(out)
+
+
+def grid(varies: Sequence[Vary]) -> list[dict[str, float]]:
+    """All combinations of the varied values, the first key varying slowest."""
+    n = 1
+    for v in varies:
+        n *= len(v.values)
+    if n > MAX_POINTS:
+        raise InputError(f"the grid has {n} points; at most {MAX_POINTS} are accepted")
+    keys = [v.key for v in varies]
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(v.values for v in varies))]
+
+
+def point_key(values: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
+    """The identity of a point: its (key, value) pairs, sorted by key, values as floats."""
+    return tuple(sorted((str(k), float(v)) for k, v in values.items()))
+
+
+# --------------------------------------------------------------------------- the spec
+@dataclass(frozen=True)
+class SweepSpec:
+    """One sweep: base parameters, varied keys, FW and measure settings.
+
+    Attributes
+    ----------
+    params: the base robot (with ``--set`` applied) (N, m, N m).
+    varies: the varied keys and values.
+    pose: limb 2 pose P (1 elbow-down, 2 elbow-up).
+    depth: finest tree level.
+    elbow: left-limb branch of the body-space measures.
+    resolution: body-space raster cell (m); None = L / 150 of each point.
+    connectivity: 1 (edges) or 2 (edges and corners) for feasible components.
+    min_component_area: smallest counted component (m^2); None = (L / 50)^2 of each point.
+    test: force cell test, ``default`` or ``paper``.
+    source: how the base parameters were named (``table1`` or a file path).
+    """
+
+    params: ClimberParams
+    varies: tuple[Vary, ...]
+    pose: int = 1
+    depth: int = 7
+    elbow: str = "down"
+    resolution: float | None = None
+    connectivity: int = 1
+    min_component_area: float | None = None
+    test: str = "default"
+    source: str = ""
+    _points: tuple = field(default=(), init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.pose not in (1, 2):
+            raise ParameterError("pose", self.pose, "must be 1 (elbow-down) or 2 (elbow-up)")
+        if not isinstance(self.depth, int) or not 0 <= self.depth <= MAX_DEPTH:
+            raise ParameterError("depth", self.depth, f"must be an integer in 0..{MAX_DEPTH}")
+        if self.elbow not in ("down", "up"):
+            raise ParameterError("elbow", self.elbow, "must be down or up")
+        if self.resolution is not None and not self.resolution > 0:
+            raise ParameterError("resolution", self.resolution, "must be positive")
+        if self.connectivity not in (1, 2):
+            raise ParameterError("connectivity", self.connectivity, "must be 1 or 2")
+        if self.min_component_area is not None and not self.min_component_area >= 0:
+            raise ParameterError("min_component_area", self.min_component_area,
+                                 "cannot be negative")
+        object.__setattr__(self, "_points", tuple(grid(self.varies)))
+        for values in self._points:  # refuse a bad point before any work is done
+            design.apply_values(self.params, values)
+
+    @property
+    def keys(self) -> list[str]:
+        return [v.key for v in self.varies]
+
+    def points(self) -> list[dict[str, float]]:
+        """The grid, first key slowest."""
+        return [dict(p) for p in self._points]
+
+    def settings(self) -> dict[str, Any]:
+        """What every point of this sweep is built and measured with."""
+        return {
+            "params": self.params.to_dict(),
+            "pose": self.pose,
+            "depth": self.depth,
+            "test": self.test,
+            "elbow": self.elbow,
+            "resolution": self.resolution,
+            "connectivity": self.connectivity,
+            "min_component_area": self.min_component_area,
+        }
+
+    def header(self) -> dict[str, Any]:
+        """The document without its points."""
+        return {
+            "params_source": self.source,
+            **self.settings(),
+            "varied": self.keys,
+            "vary": {v.key: list(v.values) for v in self.varies},
+        }
+
+    def task(self, values: Mapping[str, float]) -> dict[str, Any]:
+        """The plain-dict payload of one point for :func:`evaluate_point`."""
+        return {**self.settings(), "values": dict(values)}
+
+
+def evaluate_point(task: Mapping[str, Any]) -> dict[str, Any]:
+    """Build and measure the FW of one point (runs on a worker); a JSON-ready dict.
+
+    >>> spec = SweepSpec(ClimberParams.from_name("table1"), parse_vary(["i_nd=0.5"]), depth=4)
+    >>> pt = evaluate_point(spec.task({"i_nd": 0.5}))
+    >>> sorted(pt)[:4]
+    ['components', 'elbow', 'feasible_area', 'feasible_fraction']
+    """
+    t0 = time.perf_counter()
+    base = ClimberParams.from_mapping(task["params"])
+    params = design.apply_values(base, task["values"])
+    model = PlanarClimber(params, pose=int(task["pose"]))
+    fw = build_force_workspace(model, depth=int(task["depth"]), test=task.get("test", "default"))
+    m = design.measure(fw, resolution=task.get("resolution"), elbow=task.get("elbow", "down"),
+                       connectivity=int(task.get("connectivity", 1)),
+                       min_component_area=task.get("min_component_area"))
+    return {"values": dict(task["values"]), **m.to_dict(), "leaves": fw.n_leaves,
+            "seconds": time.perf_counter() - t0}
+
+
+# --------------------------------------------------------------------------- the file
+def write_atomic(path: Path, document: Mapping[str, Any]) -> None:
+    """Write JSON to ``path`` through a temporary file in the same directory + os.replace."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(document, fh, indent=1)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def load_for_resume(path: Path, header: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Points of an earlier run of the same sweep in ``path`` ([] if there is no file)."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--resume: cannot read {path}: {exc}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("points"), list):
+        raise InputError(f"--resume: {path} is not a sweep file (no 'points' list)")
+    for key in RESUME_KEYS:
+        if doc.get(key) != header.get(key):
+            raise InputError(f"--resume: {path} was written with a different {key} "
+                             f"({doc.get(key)!r}, now {header.get(key)!r}); use another --out")
+    points = []
+    for pt in doc["points"]:
+        if not isinstance(pt, dict) or not isinstance(pt.get("values"), dict):
+            raise InputError(f"--resume: {path} holds a point without 'values'")
+        points.append(pt)
+    return points
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    document: the final JSON document (as written to the output file).
+    computed: points computed in this run.
+    reused: points taken from the file (``resume``).
+    seconds: wall time of this run (s).
+    """
+
+    document: dict[str, Any]
+    computed: int
+    reused: int
+    seconds: float
+
+
+# --------------------------------------------------------------------------- executors
+def iter_local(tasks: Sequence[Mapping[str, Any]]) -> Iterator[dict[str, Any]]:
+    """Run the tasks one after another in this process."""
+    for task in tasks:
+        yield evaluate_point(task)
+
+
+def iter_dask(tasks: Sequence[Mapping[str, Any]], scheduler: str | None = None,
+              workers: int = 2, log: Callable[[str], None] | None = None,
+              connect_timeout: str = "20s") -> Iterator[dict[str, Any]]:
+    """Run the tasks on a dask.distributed cluster, yielding points as they complete.
+
+    ``scheduler``: address of a running scheduler (e.g. ``tcp://127.0.0.1:8786``); if None
+    a LocalCluster of ``workers`` processes (one thread each, on 127.0.0.1, dashboard on a
+    free loopback port) is started here and closed when the iterator finishes or is
+    closed (Ctrl-C).
+    """
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        if workers < 1:
+            raise ParameterError("workers", workers, "must be at least 1")
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                               silence_logs=40)
+        address = cluster.scheduler_address
+    else:
+        address = scheduler
+    try:
+        try:
+            client = Client(address, timeout=connect_timeout)
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"cannot reach the dask scheduler at {address}: {exc}") from None
+        try:
+            if log is not None:
+                n = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+                log(f"dask: scheduler {address}, {n} workers")
+            futures = [client.submit(evaluate_point, t, pure=False) for t in tasks]
+            try:
+                for fut in as_completed(futures):
+                    yield fut.result()
+            finally:
+                client.cancel(futures)
+        finally:
+            client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: Path,
+    executor: str = "local",
+    scheduler: str | None = None,
+    workers: int = 2,
+    resume: bool = False,
+    progress: bool = True,
+    log: Callable[[str], None] | None = None,
+    flush_seconds: float = 0.5,
+) -> SweepResult:
+    """Run ``spec``, rewriting ``out`` as points finish; see the module docstring.
+
+    The file is rewritten after a finished point unless the last rewrite is younger than
+    ``flush_seconds`` (a bound on the cost of rewriting a file of thousands of points
+    for fast points); whatever happens, the finished points are written before this
+    returns or raises. A KeyboardInterrupt (Ctrl-C) propagates after they are on disk.
+    """
+    if executor not in EXECUTORS:
+        raise ParameterError("executor", executor, f"choose one of {EXECUTORS}")
+    t0 = time.perf_counter()
+    out = Path(out)
+    header = spec.header()
+    grid_points = spec.points()
+    order = {point_key(v): i for i, v in enumerate(grid_points)}
+    done: dict[tuple, dict[str, Any]] = {}
+    if resume:
+        for pt in load_for_resume(out, header):
+            done[point_key(pt["values"])] = pt
+    reused = sum(1 for k in done if k in order)
+    todo = [v for v in grid_points if point_key(v) not in done]
+
+    def document() -> dict[str, Any]:
+        pts = sorted(done.items(), key=lambda kv: order.get(kv[0], len(order)))
+        missing = [v for v in grid_points if point_key(v) not in done]
+        return {**header, "executor": executor, "complete": not missing,
+                "n_points": len(grid_points), "points": [pt for _, pt in pts]}
+
+    try:
+        write_atomic(out, document())
+    except OSError as exc:
+        raise InputError(f"cannot write {out}: {exc}") from None
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(grid_points), initial=reused, unit="FW", desc="sweep",
+                   smoothing=0.0, file=sys.stderr, dynamic_ncols=True)
+    tasks = [spec.task(v) for v in todo]
+    computed = 0
+    last_write = time.monotonic()
+    dirty = False
+    if executor == "local":
+        stream = iter_local(tasks)
+    else:
+        stream = iter_dask(tasks, scheduler=scheduler, workers=workers, log=log)
+    try:
+        for pt in stream:
+            done[point_key(pt["values"])] = pt
+            computed += 1
+            dirty = True
+            if time.monotonic() - last_write >= flush_seconds or computed == len(todo):
+                write_atomic(out, document())
+                last_write, dirty = time.monotonic(), False
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if dirty:
+            write_atomic(out, document())
+        close = getattr(stream, "close", None)
+        if close is not None:
+            close()
+        if bar is not None:
+            bar.close()
+    return SweepResult(document(), computed, reused, time.perf_counter() - t0)

@@ -1,0 +1,675 @@
+"""Paths inside one force workspace (design note, section 5).
+
+:func:`plan` joins a start and a goal configuration through the search graph of
+:mod:`fws_planner.planning.graph` (feasible leaves, face neighbours, the +-pi seam included) with
+Dijkstra, under one of two edge weights:
+
+* ``distance``: body travel ||x1 - x2|| between the cell centres (m);
+* ``margin``: ||x1 - x2|| * ((1/d1 + 1/d2) / 2) ** alpha, d = d*/W at the centres.
+
+The chain of cell centres is then refined: greedy shortcuts (a straight joint-space
+segment replaces a run of vertices when every point sampled along it, at a quarter of the
+finest cell side, lies in a feasible leaf and the segment does not cost more under the
+chosen weight than the run it replaces, so the margin path keeps away from obstacles),
+then two passes of corner cutting (Chaikin) under the same two checks, then each segment
+is subdivided so that consecutive waypoints are at most ``spacing`` apart in joint space
+(rad). Subdividing keeps the polyline itself, so every waypoint and every straight
+segment between waypoints lies in feasible cells. Finally the whole path is re-checked
+afresh with :func:`verify_path` (d* of the margin route at the waypoints and at points
+sampled on every segment).
+
+Waypoints carry the body position in ``world`` (stance frame + (0, y_offset)), the three
+joint torques (N m) and the tangential/normal ratio at each contact at the squeeze that
+maximises the margin, and d* (N). Angles are unwrapped along the path: a path across the
++-pi seam comes out continuous (it may leave [-pi, pi); wrap it if a consumer needs to).
+
+A start or goal lying in an unresolved (mixed) leaf but feasible itself is joined to a
+nearby feasible leaf by a straight segment checked pointwise (d* > 0, reach, joint
+ranges) at dense samples. Failures raise :class:`~fws_planner.exceptions.PlanningError`
+with ``reason`` ``start_infeasible``, ``goal_infeasible`` or ``no_connection`` and a
+message naming the constraints that bind at the refused configuration.
+
+Example
+-------
+>>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+>>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
+>>> a = resolve_body(fw, (0.8, 0.55)); b = resolve_body(fw, (0.85, 0.0))
+>>> path = plan(fw, a, b, weight="distance")
+>>> path.min_d_star > 0, sorted(path.waypoints[0].to_dict())
+(True, ['body', 'd_star', 'friction_ratio', 'q', 'torques'])
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+import weakref
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from fws_planner.core import margin
+from fws_planner.core.robot import FEASIBLE
+from fws_planner.core.tree import wrap_into
+from fws_planner.exceptions import InputError, ParameterError, PlanningError
+from fws_planner.planning import graph as fwgraph
+
+#: Default joint-space distance between consecutive waypoints (rad).
+DEFAULT_SPACING = 0.05
+#: Weights accepted by :func:`plan`.
+WEIGHTS = ("distance", "margin")
+#: Dense raster for point location when it has at most this many finest cells.
+_RASTER_LIMIT = 1 << 18
+
+
+# --------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class Waypoint:
+    """One joint-space waypoint and what the robot does there.
+
+    Attributes
+    ----------
+    q: configuration (rad), unwrapped along the path.
+    body: body position in ``world`` (m).
+    torques: joint torques (N m) at the margin-maximising squeeze (empty if the model has
+        no contact report).
+    friction_ratio: tangential / normal force at the (left, right) contact (-).
+    d_star: margin d* (N).
+    """
+
+    q: tuple[float, ...]
+    body: tuple[float, float]
+    torques: tuple[float, ...]
+    friction_ratio: tuple[float, ...]
+    d_star: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "q": [float(v) for v in self.q],
+            "body": [float(v) for v in self.body],
+            "torques": [_num(v) for v in self.torques],
+            "friction_ratio": [_num(v) for v in self.friction_ratio],
+            "d_star": _num(self.d_star),
+        }
+
+
+@dataclass(frozen=True)
+class PlannedPath:
+    """A path in one FW.
+
+    Attributes
+    ----------
+    waypoints: the waypoints, start first.
+    length_body: body travel along the waypoints (m).
+    min_d_star: smallest d* (N) at the waypoints and on the sampled segments between them.
+    weight: ``distance`` or ``margin``.
+    goal_q: the configuration reached (rad, unwrapped like the waypoints).
+    goal_adjusted: True when the requested goal was replaced by the nearest feasible one.
+    stats: counts and timing (graph size, cells on the path, vertices, seconds, ...).
+    """
+
+    waypoints: tuple[Waypoint, ...]
+    length_body: float
+    min_d_star: float
+    weight: str
+    goal_q: tuple[float, ...]
+    goal_adjusted: bool
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def qs(self) -> np.ndarray:
+        """Waypoint configurations as an (k, n) array (rad)."""
+        return np.array([w.q for w in self.waypoints], dtype=float)
+
+    @property
+    def bodies(self) -> np.ndarray:
+        """Waypoint body positions in ``world`` as a (k, 2) array (m)."""
+        return np.array([w.body for w in self.waypoints], dtype=float)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "waypoints": [w.to_dict() for w in self.waypoints],
+            "length_body": float(self.length_body),
+            "min_d_star": _num(self.min_d_star),
+            "weight": self.weight,
+            "goal_q": [float(v) for v in self.goal_q],
+            "goal_adjusted": bool(self.goal_adjusted),
+            "stats": dict(self.stats),
+        }
+
+
+def _num(v: float) -> float | None:
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+# --------------------------------------------------------------------------- point location
+class _Cells:
+    """Per-FW helpers for the planner: fast leaf lookup of points, finest side."""
+
+    def __init__(self, fw) -> None:
+        model = fw.model
+        self.lower = np.asarray(model.lower, dtype=float)
+        self.span = np.asarray(model.upper, dtype=float) - self.lower
+        self.size = 1 << fw.depth
+        self.finest = self.span / self.size
+        self.step = float(np.min(self.finest)) / 4.0
+        self.feasible = fw.label == FEASIBLE
+        scale = float(getattr(model, "force_scale", 1.0))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self.inv_d = np.where(self.feasible, scale / fw.d_star, np.inf)
+        self.raster = None
+        if self.size ** model.dim <= _RASTER_LIMIT:
+            grid = np.stack(np.meshgrid(*[np.arange(self.size)] * model.dim, indexing="ij"),
+                            axis=-1).reshape(-1, model.dim)
+            self.raster = fwgraph.IntegerLocator(fw)(grid.astype(np.int64))
+        self.scale = scale
+        self.d_star = np.array(fw.d_star, dtype=float)
+        self.centres = np.array(fw.centres, dtype=float)
+
+        self.periodic = np.asarray(model.periodic, dtype=bool)
+        self.nodes = np.nonzero(self.feasible)[0]
+        self._matrices: dict = {}
+
+    def matrix(self, g: nx.Graph, weight: str, alpha: float):
+        """Sparse (compact node index) adjacency of the search graph under ``weight``."""
+        key = (weight, alpha)
+        m = self._matrices.get(key)
+        if m is None:
+            import scipy.sparse
+
+            eu, ev = g.graph["edge_u"], g.graph["edge_v"]
+            w = np.asarray(g.graph["edge_distance"], dtype=float)
+            if weight == "margin":
+                dn = self.d_star / self.scale
+                w = fwgraph.margin_weights(w, dn[eu], dn[ev], alpha)
+            # csgraph drops explicit zeros: a zero-length edge must still be an edge
+            w = np.maximum(w, 1e-15)
+            u, v = np.searchsorted(self.nodes, eu), np.searchsorted(self.nodes, ev)
+            n = self.nodes.size
+            m = scipy.sparse.csr_matrix((w, (u, v)), shape=(n, n))
+            self._matrices[key] = m
+        return m
+
+    def leaf(self, fw, q: np.ndarray) -> np.ndarray:
+        """Leaf row of each point q (m, n) (any angles; periodic axes wrapped)."""
+        if self.raster is None:
+            return fw.locate(q)
+        q = np.where(self.periodic, self.lower + np.mod(q - self.lower, self.span), q)
+        cell = np.floor((q - self.lower) / self.finest).astype(np.int64)
+        cell = np.clip(cell, 0, self.size - 1)
+        key = np.zeros(cell.shape[0], dtype=np.int64)
+        for j in range(cell.shape[1]):
+            key = key * self.size + cell[:, j]
+        return self.raster[key]
+
+
+_CELLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_CELLS_LOCK = threading.Lock()
+
+
+def _cells(fw) -> _Cells:
+    with _CELLS_LOCK:
+        c = _CELLS.get(fw)
+    if c is None:
+        c = _Cells(fw)
+        with _CELLS_LOCK:
+            c = _CELLS.setdefault(fw, c)
+    return c
+
+
+# --------------------------------------------------------------------------- inputs
+def _as_q(model, q, what: str) -> np.ndarray:
+    try:
+        arr = np.asarray(q, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} configuration {q!r} is not a list of numbers") from None
+    if arr.shape != (model.dim,):
+        raise InputError(f"{what} configuration needs {model.dim} angles, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{what} configuration {arr.tolist()} is not finite")
+    per = np.asarray(model.periodic, dtype=bool)
+    outside = ~per & ((arr < model.lower) | (arr > model.upper))
+    if outside.any():
+        raise InputError(f"{what} configuration {arr.tolist()} lies outside the C-space box")
+    return wrap_into(model, arr)
+
+
+def resolve_body(fw, body_xy, elbow: str = "down", y_offset: float = 0.0) -> np.ndarray:
+    """Configuration (rad) of the FW's stance that puts the body at ``body_xy`` in ``world``.
+
+    The left limb takes the ``elbow`` branch (``down`` or ``up``); the right limb's pose
+    is the FW's. ``y_offset`` (m) is the height of the stance's left contact in ``world``.
+    Refuses (InputError) a body position that either limb cannot reach.
+    """
+    model = fw.model
+    try:
+        X = np.asarray(body_xy, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"body position {body_xy!r} is not two numbers") from None
+    if X.shape != (2,) or not np.all(np.isfinite(X)):
+        raise InputError(f"body position {body_xy!r} must be two finite numbers (x, y) in m")
+    if elbow not in ("down", "up"):
+        raise InputError(f"left elbow {elbow!r} must be 'down' or 'up'")
+    if not hasattr(model, "ik_body"):
+        raise InputError("this robot model has no body inverse kinematics; give a configuration")
+    local = X - np.array([0.0, float(y_offset)])
+    q = np.asarray(model.ik_body(local, elbow=elbow), dtype=float)
+    x, y = (float(v) for v in X)
+    p = getattr(model, "params", None)
+    if not np.all(np.isfinite(q)):
+        extra = f" (its distance from the left contact must lie in [{abs(p.a - p.b):g}, " \
+                f"{p.a + p.b:g}] m)" if p is not None else ""
+        raise InputError(f"body position ({x:g}, {y:g}) is out of reach of the left limb{extra}")
+    if float(model.reach(q)) <= 0.0:
+        raise InputError(f"body position ({x:g}, {y:g}) is out of reach of the right limb")
+    return q
+
+
+# --------------------------------------------------------------------------- explanations
+def blocking_constraints(model, q: np.ndarray) -> str:
+    """Which constraints bind at q: ``kinematic``, ``joint_limit`` or ``row / row``."""
+    q = np.asarray(q, dtype=float)
+    if float(model.reach(q)) <= 0.0:
+        return "kinematic"
+    if not bool(model.joint_ok(q)):
+        return "joint_limit"
+    res = margin.evaluate(model, q)
+    names = []
+    for r in (int(res.upper_row), int(res.lower_row)):
+        if r >= 0 and model.row_names[r] not in names:
+            names.append(model.row_names[r])
+    return " / ".join(names) if names else "no force row"
+
+
+def _refusal(fw, q: np.ndarray, what: str) -> PlanningError:
+    model = fw.model
+    reason = f"{what}_infeasible"
+    pointwise = bool(margin.feasible(model, q[None])[0])
+    if pointwise:
+        d = float(margin.evaluate(model, q).d_star)
+        return PlanningError(
+            f"{what} lies in an unresolved cell at depth {fw.depth} (d* = {d:.4g} N there) "
+            "with no checked straight move to a feasible cell; try a larger --depth", reason)
+    d = float(margin.evaluate(model, q).d_star)
+    dtxt = f" (d* = {d:.4g} N)" if math.isfinite(d) else ""
+    return PlanningError(f"{what} is infeasible: {blocking_constraints(model, q)} binds "
+                         f"there{dtxt}", reason)
+
+
+# --------------------------------------------------------------------------- geometry
+def _nearest_image(model, q: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """The copy of q (shifted by periods on periodic axes) nearest to ref."""
+    span = model.upper - model.lower
+    d = q - ref
+    per = np.asarray(model.periodic, dtype=bool)
+    d = np.where(per, d - span * np.round(d / span), d)
+    return ref + d
+
+
+def _unwrap(model, pts: np.ndarray) -> np.ndarray:
+    out = np.array(pts, dtype=float, copy=True)
+    for k in range(1, out.shape[0]):
+        out[k] = _nearest_image(model, out[k], out[k - 1])
+    return out
+
+
+def _sample_segments(a: np.ndarray, b: np.ndarray, step: float):
+    """Points along segments a[i] -> b[i] at most ``step`` apart; returns (points, owner)."""
+    length = np.linalg.norm(b - a, axis=-1)
+    counts = np.maximum(1, np.ceil(length / step).astype(np.int64)) + 1
+    owner = np.repeat(np.arange(a.shape[0]), counts)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    t = (np.arange(owner.size) - start[owner]) / (counts[owner] - 1)
+    pts = a[owner] + t[:, None] * (b - a)[owner]
+    return pts, owner, counts
+
+
+def _segment_checks(fw, cells: _Cells, a: np.ndarray, b: np.ndarray, weight: str,
+                    alpha: float) -> tuple[np.ndarray, np.ndarray]:
+    """For segments a[i] -> b[i]: (all samples in feasible leaves, sampled cost)."""
+    pts, owner, _ = _sample_segments(a, b, cells.step)
+    leaf = cells.leaf(fw, pts)
+    ok_pt = (leaf >= 0) & cells.feasible[np.maximum(leaf, 0)]
+    ok = np.ones(a.shape[0], dtype=bool)
+    np.logical_and.at(ok, owner, ok_pt)
+    cost = _sampled_cost(fw, cells, pts, owner, leaf, a.shape[0], weight, alpha)
+    return ok, cost
+
+
+def _sampled_cost(fw, cells, pts, owner, leaf, m, weight, alpha) -> np.ndarray:
+    body = np.asarray(fw.model.body_position(pts), dtype=float)
+    same = owner[1:] == owner[:-1]
+    step = np.linalg.norm(body[1:] - body[:-1], axis=-1)
+    if weight == "margin":
+        inv = cells.inv_d[np.maximum(leaf, 0)]
+        inv = np.where(leaf >= 0, inv, np.inf)
+        with np.errstate(invalid="ignore", over="ignore"):
+            step = step * (0.5 * (inv[1:] + inv[:-1])) ** alpha
+            step = np.where(np.isnan(step), np.inf, step)
+    cost = np.zeros(m)
+    np.add.at(cost, owner[1:][same], step[same])
+    return cost
+
+
+def _polyline_cost(fw, cells, pts, weight, alpha) -> np.ndarray:
+    """Cost of each segment of the polyline pts (k, n): (k-1,)."""
+    _, cost = _segment_checks(fw, cells, pts[:-1], pts[1:], weight, alpha)
+    return cost
+
+
+def _shortcut(fw, cells, pts: np.ndarray, weight: str, alpha: float,
+              window: int = 12) -> np.ndarray:
+    """Greedy string pulling: from each kept vertex jump to the farthest valid vertex."""
+    k = pts.shape[0]
+    if k <= 2:
+        return pts
+    seg_cost = _polyline_cost(fw, cells, pts, weight, alpha)
+    cum = np.concatenate([[0.0], np.cumsum(seg_cost)])
+    keep = [0]
+    i = 0
+    while i < k - 1:
+        best = i + 1
+        lo = i + 2
+        while lo <= k - 1:
+            hi = min(k - 1, lo + window - 1)
+            js = np.arange(lo, hi + 1)
+            ok, cost = _segment_checks(fw, cells, np.repeat(pts[i][None], js.size, 0), pts[js],
+                                       weight, alpha)
+            good = ok & (cost <= (cum[js] - cum[i]) * (1 + 1e-9) + 1e-12)
+            if not good.any():
+                break
+            best = int(js[np.nonzero(good)[0][-1]])
+            if best < hi:
+                break
+            lo = hi + 1
+        keep.append(best)
+        i = best
+    return pts[keep]
+
+
+def _smooth(fw, cells, pts: np.ndarray, weight: str, alpha: float,
+            passes: int = 2) -> np.ndarray:
+    """Chaikin corner cutting, a corner cut only where the cut segment is valid and not
+    costlier than the two pieces it replaces."""
+    for _ in range(passes):
+        k = pts.shape[0]
+        if k <= 2:
+            return pts
+        prev, mid, nxt = pts[:-2], pts[1:-1], pts[2:]
+        r = mid + 0.25 * (prev - mid)
+        q = mid + 0.25 * (nxt - mid)
+        ok, cut_cost = _segment_checks(fw, cells, r, q, weight, alpha)
+        _, c1 = _segment_checks(fw, cells, r, mid, weight, alpha)
+        _, c2 = _segment_checks(fw, cells, mid, q, weight, alpha)
+        cut = ok & (cut_cost <= (c1 + c2) * (1 + 1e-9) + 1e-12)
+        if not cut.any():
+            return pts
+        out = [pts[0]]
+        for c in range(k - 2):
+            if cut[c]:
+                out.extend([r[c], q[c]])
+            else:
+                out.append(mid[c])
+        out.append(pts[-1])
+        pts = np.array(out)
+        # drop exact duplicates (0.25 + 0.25 of a segment never overlap, but be safe)
+        keep = np.concatenate([[True], np.any(np.abs(np.diff(pts, axis=0)) > 1e-12, axis=1)])
+        pts = pts[keep]
+    return pts
+
+
+def _resample(pts: np.ndarray, spacing: float) -> np.ndarray:
+    """Subdivide every segment so consecutive points are at most ``spacing`` apart."""
+    if pts.shape[0] < 2:
+        return pts
+    a, b = pts[:-1], pts[1:]
+    n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=-1) / spacing).astype(np.int64))
+    owner = np.repeat(np.arange(a.shape[0]), n)
+    start = np.concatenate([[0], np.cumsum(n)[:-1]])
+    t = (np.arange(owner.size) - start[owner]) / n[owner]
+    out = a[owner] + t[:, None] * (b - a)[owner]
+    return np.vstack([out, pts[-1:]])
+
+
+# --------------------------------------------------------------------------- verification
+def verify_path(model, qs, samples_per_segment: int = 16) -> float:
+    """Smallest d* (N) at the waypoints ``qs`` (k, n) and on the straight segments between
+    consecutive waypoints (``samples_per_segment`` points each), computed afresh with
+    :func:`fws_planner.core.margin.evaluate`. A sample out of reach or outside a joint range
+    counts as -inf. Feasible path: result > 0.
+
+    >>> from fws_planner.core.analytic import BallModel
+    >>> round(verify_path(BallModel(dim=2), [[-1.0, 0.0], [-1.0, 0.5]]), 6)
+    1.68
+    """
+    qs = np.asarray(qs, dtype=float)
+    if qs.ndim != 2 or qs.shape[0] == 0:
+        raise InputError("verify_path needs a (k, n) array of at least one configuration")
+    s = max(1, int(samples_per_segment))
+    if qs.shape[0] > 1:
+        t = np.arange(s) / s
+        a, b = qs[:-1], qs[1:]
+        pts = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, qs.shape[1])
+        pts = np.vstack([pts, qs[-1:]])
+    else:
+        pts = qs
+    return float(np.min(_pointwise_margin(model, pts)))
+
+
+def _pointwise_margin(model, pts: np.ndarray) -> np.ndarray:
+    d = margin.evaluate(model, pts).d_star
+    ok = (model.reach(pts) > 0) & model.joint_ok(pts) & np.isfinite(d)
+    return np.where(ok, d, -np.inf)
+
+
+# --------------------------------------------------------------------------- attaching
+def _attach(fw, cells: _Cells, q: np.ndarray, comp: np.ndarray, allowed: int | None = None):
+    """A feasible leaf that q connects to, and the polyline from q into it.
+
+    Returns (leaf, points) where points run from q to a point inside the leaf (just [q] if
+    q lies in a feasible leaf), or None. ``allowed`` restricts to one graph component.
+    """
+    leaf = int(cells.leaf(fw, q[None])[0])
+    if cells.feasible[leaf] and (allowed is None or comp[leaf] == allowed):
+        return leaf, q[None]
+    if not bool(margin.feasible(fw.model, q[None])[0]):
+        return None
+    feas = np.nonzero(cells.feasible & ((comp == allowed) if allowed is not None else True))[0]
+    if feas.size == 0:
+        return None
+    lo, hi = fw.lo[feas], fw.hi[feas]
+    centre = 0.5 * (lo + hi)
+    img = _nearest_image(fw.model, q[None], centre)
+    inset = 0.25 * (hi - lo)
+    target = np.clip(img, lo + inset, hi - inset)
+    gap = np.linalg.norm(target - img, axis=-1)
+    order = np.argsort(gap)[:8]
+    order = order[gap[order] <= 8 * float(np.max(cells.finest))]
+    for k in order:
+        tgt = _nearest_image(fw.model, target[k], q)
+        pts, _, _ = _sample_segments(q[None], tgt[None], cells.step / 2)
+        outside = ~cells.feasible[cells.leaf(fw, pts)]
+        if not outside.any() or np.all(_pointwise_margin(fw.model, pts[outside]) > 0):
+            return int(feas[k]), np.vstack([q[None], tgt[None]])
+    return None
+
+
+def _nearest_goal(fw, cells: _Cells, goal: np.ndarray, comp: np.ndarray, component: int,
+                  tolerance: float):
+    """Nearest (in body travel) point of a feasible leaf of ``component``, within tolerance."""
+    feas = np.nonzero(cells.feasible & (comp == component))[0]
+    if feas.size == 0:
+        return None
+    model = fw.model
+    n = model.dim
+    lo, hi = fw.lo[feas], fw.hi[feas]
+    frac = np.stack(np.meshgrid(*[np.array([0.02, 0.5, 0.98])] * n, indexing="ij"),
+                    axis=-1).reshape(-1, n)
+    cand = (lo[:, None, :] + frac[None] * (hi - lo)[:, None, :]).reshape(-1, n)
+    centre = 0.5 * (lo + hi)
+    img = _nearest_image(model, goal[None], centre)
+    clip = np.clip(img, lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
+    cand = np.vstack([cand, clip])
+    target = np.asarray(model.body_position(goal), dtype=float)
+    dist = np.linalg.norm(np.asarray(model.body_position(cand), dtype=float) - target, axis=-1)
+    best = int(np.argmin(dist))
+    if dist[best] > tolerance:
+        return None
+    return wrap_into(model, cand[best]), float(dist[best])
+
+
+# --------------------------------------------------------------------------- search
+def _cell_path(fw, g: nx.Graph, s: int, t: int, weight: str, alpha: float) -> list[int]:
+    """Leaves from s to t minimising the weight: Dijkstra on a cached sparse matrix."""
+    if s == t:
+        return [s]
+    from scipy.sparse.csgraph import dijkstra
+
+    cells = _cells(fw)
+    M = cells.matrix(g, weight, alpha)
+    si, ti = np.searchsorted(cells.nodes, [s, t])
+    _, pred = dijkstra(M, directed=False, indices=int(si), return_predecessors=True)
+    if pred[ti] < 0:
+        raise PlanningError(f"no feasible connection at this resolution (depth {fw.depth}) "
+                            "between start and goal", "no_connection")
+    out = [int(ti)]
+    while out[-1] != si:
+        out.append(int(pred[out[-1]]))
+    return [int(cells.nodes[i]) for i in reversed(out)]
+
+
+def cell_path_reference(fw, s: int, t: int, weight: str = "distance",
+                        alpha: float = 5.0) -> list[int]:
+    """Reference route for :func:`_cell_path`: networkx's Dijkstra on the search graph with
+    the weight computed edge by edge from the node margins."""
+    g = fwgraph.search_graph(fw)
+    scale = float(getattr(fw.model, "force_scale", 1.0))
+    dn = fw.d_star / scale
+
+    def w(u, v, e):
+        if weight == "distance":
+            return e["distance"]
+        return e["distance"] * (0.5 * (1.0 / dn[u] + 1.0 / dn[v])) ** alpha
+
+    return [int(c) for c in nx.dijkstra_path(g, s, t, weight=w)]
+
+
+def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
+         spacing: float = DEFAULT_SPACING, tolerance: float = 0.0,
+         y_offset: float = 0.0) -> PlannedPath:
+    """Plan from ``start_q`` to ``goal_q`` (rad) in the FW ``fw``; see the module docstring.
+
+    Parameters
+    ----------
+    weight: ``distance`` or ``margin``.
+    alpha: exponent of the margin weight (-), default 5 as in the paper.
+    spacing: largest joint-space distance between consecutive waypoints (rad).
+    tolerance: if > 0, an infeasible or unconnected goal is replaced by the nearest
+        feasible configuration connected to the start whose body position lies within
+        ``tolerance`` (m) of the requested one (``goal_adjusted`` then says so).
+    y_offset: height (m) of the stance's left contact in ``world`` (for body positions).
+    """
+    t0 = time.perf_counter()
+    if weight not in WEIGHTS:
+        raise ParameterError("weight", weight, f"choose one of {WEIGHTS}")
+    for key, val, lo_ok in (("alpha", alpha, 0.0), ("tolerance", tolerance, 0.0)):
+        if not isinstance(val, (int, float)) or not math.isfinite(val) or val < lo_ok:
+            raise ParameterError(key, val, "must be a finite number >= 0")
+    if not isinstance(spacing, (int, float)) or not math.isfinite(spacing) or spacing <= 0:
+        raise ParameterError("spacing", spacing, "must be a positive number (rad)")
+    alpha = float(alpha)
+    model = fw.model
+    start = _as_q(model, start_q, "start")
+    goal = _as_q(model, goal_q, "goal")
+    requested_goal = goal.copy()
+    g = fwgraph.search_graph(fw)
+    comp = fwgraph.components(fw)
+    cells = _cells(fw)
+
+    s_att = _attach(fw, cells, start, comp)
+    if s_att is None:
+        raise _refusal(fw, start, "start")
+    s_leaf, s_pts = s_att
+    component = int(comp[s_leaf])
+    g_att = _attach(fw, cells, goal, comp, allowed=component)
+    adjusted = False
+    offset = 0.0
+    if g_att is None:
+        if _attach(fw, cells, goal, comp) is None:
+            err = _refusal(fw, goal, "goal")
+        else:
+            err = PlanningError(f"no feasible connection at this resolution (depth {fw.depth}) "
+                                "between start and goal", "no_connection")
+        if tolerance > 0:
+            near = _nearest_goal(fw, cells, goal, comp, component, tolerance)
+            if near is None:
+                raise PlanningError(f"{err}; no feasible goal connected to the start within "
+                                    f"{tolerance:g} m", err.reason)
+            goal, offset = near
+            adjusted = True
+            g_att = _attach(fw, cells, goal, comp, allowed=component)
+        if g_att is None:
+            raise err
+    g_leaf, g_pts = g_att
+
+    cell_path = _cell_path(fw, g, s_leaf, g_leaf, weight, alpha)
+    centres = cells.centres[cell_path]
+    # start (and its attach segment), cell centres, goal (attach segment reversed)
+    raw = np.vstack([s_pts, centres, g_pts[::-1]])
+    raw = _unwrap(model, raw)
+    n_head, n_tail = s_pts.shape[0] - 1, g_pts.shape[0] - 1
+    core = raw[n_head:raw.shape[0] - n_tail]
+    refined = _smooth(fw, cells, _shortcut(fw, cells, core, weight, alpha), weight, alpha)
+    poly = np.vstack([raw[:n_head], refined, raw[raw.shape[0] - n_tail:]])
+    qs = _resample(poly, float(spacing))
+    min_d = verify_path(model, qs)
+    if not min_d > 0:  # a mislabelled cell (paper test): fall back to the cell centres
+        qs = _resample(raw, float(spacing))
+        min_d = verify_path(model, qs)
+        if not min_d > 0:
+            raise PlanningError(
+                f"the path through the feasible cells crosses d* = {min_d:.4g} N <= 0 (the FW "
+                f"was built with the {fw.test!r} test, whose labels can be wrong)",
+                "no_connection")
+    waypoints = make_waypoints(model, qs, y_offset)
+    bodies = np.array([w.body for w in waypoints])
+    length = float(np.sum(np.linalg.norm(np.diff(bodies, axis=0), axis=-1)))
+    stats = {
+        "graph_nodes": int(cells.nodes.size),
+        "graph_edges": len(g.graph["edge_u"]),
+        "cells_on_path": len(cell_path),
+        "vertices": int(poly.shape[0]),
+        "waypoints": len(waypoints),
+        "depth": fw.depth,
+        "alpha": alpha,
+        "spacing": float(spacing),
+        "seconds": time.perf_counter() - t0,
+    }
+    if adjusted:
+        stats["goal_requested"] = [float(v) for v in requested_goal]
+        stats["goal_offset_body"] = offset
+    return PlannedPath(tuple(waypoints), length, min_d, weight, tuple(float(v) for v in qs[-1]),
+                       adjusted, stats)
+
+
+def make_waypoints(model, qs: np.ndarray, y_offset: float = 0.0) -> list[Waypoint]:
+    """Waypoints at configurations qs (k, n): body in ``world``, torques, ratios, d*."""
+    qs = np.asarray(qs, dtype=float)
+    res = margin.evaluate(model, qs)
+    body = np.asarray(model.body_position(qs), dtype=float) + np.array([0.0, float(y_offset)])
+    if hasattr(model, "contact_report"):
+        rep = model.contact_report(qs, res.lam)
+        tau = np.asarray(rep["torques"], dtype=float)
+        ratio = np.asarray(rep["friction_ratio"], dtype=float)
+    else:
+        tau = np.zeros((qs.shape[0], 0))
+        ratio = np.zeros((qs.shape[0], 0))
+    return [
+        Waypoint(tuple(q), (bx, by), tuple(t), tuple(r), d)
+        for q, (bx, by), t, r, d in zip(qs.tolist(), body.tolist(), tau.tolist(),
+                                         ratio.tolist(), res.d_star.tolist())
+    ]

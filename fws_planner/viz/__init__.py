@@ -1,0 +1,1 @@
+"""Figures (matplotlib) and the one colour palette. Nothing below this layer imports it."""

@@ -1,0 +1,119 @@
+"""The benchmark's smallest case runs end to end, so the benchmark cannot rot.
+
+No timing is asserted: only the structure of the report and invariants that must hold
+whatever the machine (sound default labels, positive ratios, consistent counts).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from fws_planner.bench import suite as bench
+from fws_planner.bench.suite import BenchConfig
+from fws_planner.cli.parser import main
+from fws_planner.core import margin
+
+SUMMARY_KEYS = {"depth", "speedup_vs_grid_lp", "speedup_vs_paper", "false_feasible_default",
+                "fw_success_rate", "ompl_success_rate", "fw_mb"}
+
+
+@pytest.fixture(scope="module")
+def tiny_report():
+    cfg = replace(BenchConfig.tiny(), memory=True)
+    return bench.run_benchmarks(cfg)
+
+
+def test_tiny_run_json_structure(tiny_report):
+    doc = json.loads(json.dumps(tiny_report.to_dict()))
+    assert SUMMARY_KEYS <= set(doc["summary"])
+    for key in ("config", "machine", "build", "throughput", "planning", "memory", "targets"):
+        assert key in doc
+    s = doc["summary"]
+    assert s["depth"] == 3
+    assert s["false_feasible_default"] == 0
+    assert s["speedup_vs_grid_lp"] > 0 and s["speedup_vs_paper"] > 0
+    assert 0 <= s["fw_success_rate"] <= 1 and 0 <= s["ompl_success_rate"] <= 1
+    assert s["fw_mb"] > 0
+    methods = {r["method"] for r in doc["build"]}
+    assert methods == {"default", "paper", "grid_lp", "grid_vectorised"}
+    assert doc["machine"]["nproc"] >= 1 and doc["machine"]["cpu"]
+    assert {r["method"] for r in doc["planning"]["summary"]} == {
+        "fw_distance", "fw_margin", "ompl_rrtconnect"}
+    assert doc["planning"]["pair_count"] == 2
+    assert len(doc["planning"]["pairs"]) == 3 * 2  # two FW weights and OMPL per pair
+
+
+def test_tiny_run_invariants(tiny_report):
+    rows = {r.method: r for r in tiny_report.build}
+    d, lp, vec = rows["default"], rows["grid_lp"], rows["grid_vectorised"]
+    assert d.false_feasible_cells == 0 and d.misclassified_area == 0
+    # the LP grid and the vectorised grid label every solved point alike
+    assert lp.label_disagreements == 0 and lp.extrapolated_from == 40
+    assert lp.cells == vec.cells == 4 ** 3
+    assert lp.misclassified_area == vec.misclassified_area
+    for r in tiny_report.build:
+        assert r.seconds > 0 and r.d_star_evaluations > 0
+        assert r.unresolved_area >= 0 and r.misclassified_area >= 0
+        assert r.uniform_mixed_area is None or r.uniform_mixed_area <= r.unresolved_area
+    for t in tiny_report.throughput:
+        assert t.configs_per_second > 0 and t.slowdown_vs_vectorised > 0
+        assert t.max_abs_diff is not None and t.max_abs_diff < 1e-3 * 300
+    # every returned path is re-checked; FW paths must be feasible at every dense sample
+    for p in tiny_report.pairs:
+        if p.success and p.method.startswith("fw_"):
+            assert p.infeasible_samples == 0 and p.min_d_star > 0
+        if p.success:
+            assert p.min_d_star <= p.endpoint_d_star + 1e-9
+    assert any(not p.reference_connected for p in tiny_report.pairs)
+    text = bench.format_report(tiny_report)
+    assert "Targets" in text and "summary:" in text
+    md = bench.markdown_tables(tiny_report.to_dict())
+    assert md.count("| default |") == 1 and "`summary`" in md
+
+
+def test_reference_labels_match_margin():
+    model = bench.model_of("table2")
+    ref = bench.reference_grid(model, 2)
+    assert ref.points.shape == (16 * 16, 2)
+    assert np.array_equal(ref.feasible, margin.feasible(model, ref.points))
+    assert math.isclose(ref.point_area * ref.points.shape[0], (2 * np.pi) ** 2)
+
+
+def test_false_feasible_counting_catches_a_wrong_label():
+    """A grid whose every cell claims feasible has false-feasible cells exactly where the
+    reference finds an infeasible point."""
+    model = bench.model_of("table1")
+    ref = bench.reference_grid(model, 3)
+    acc = bench.grid_accuracy(model, 8, np.ones(64, dtype=bool), ref)
+    cells = bench._grid_keys(model, ref.points, 8)
+    assert acc.false_feasible_cells == np.unique(cells[~ref.feasible]).size > 0
+    assert math.isclose(acc.misclassified_area, (~ref.feasible).sum() * ref.point_area)
+
+
+def test_periodic_components_wrap():
+    mask = np.zeros((6, 6), dtype=bool)
+    mask[:, 0] = mask[:, 5] = True  # two columns joined only across the seam
+    assert periodic_count(mask, (False, True)) == 1
+    assert periodic_count(mask, (False, False)) == 2
+
+
+def periodic_count(mask, periodic):
+    return int(bench.periodic_components(mask, periodic).max()) + 1
+
+
+def test_densify_goes_the_short_way_round():
+    model = bench.model_of("table1")
+    pts = bench.densify(model, np.array([[3.0, 0.0], [-3.0, 0.0]]), 0.05)
+    assert np.all(np.abs(pts[:, 0]) >= 3.0 - 1e-12)  # across the seam, not through 0
+
+
+def test_cli_bench_is_registered(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--help"])
+    assert exc.value.code == 0
+    assert "--quick" in capsys.readouterr().out

@@ -1,0 +1,392 @@
+"""Faults (issue 7, item 4), each over real DDS with the node as a ``python -m`` process, each
+asserting what survived.
+
+(a) The mock climber SIGKILLed mid-trajectory and restarted (in another stance): while it is
+    dead the node keeps its last good stance, FW and joint state and keeps answering; when
+    the new robot's state arrives it builds that stance's FW and plans from the new joint
+    state, and the new mock executes the plan.
+(b) A FW build interrupted by a stance change (deep builds, so that one is running): the
+    stale build is dropped, never served - not to requests waiting for it, not on the
+    latched ~/force_workspace; every answer is the new stance's. (The in-process
+    test_node_integration.py::test_a_stale_build_is_dropped_never_served drives the same
+    logic with a slowed cache; this one has real builds and real messages.)
+(c) Truncated, foreign, corrupted and wrong-version files in the node's cache directory:
+    each detected (the log says why), rebuilt, not loaded (the map served equals the
+    library's), and replaced by a sound file; a sound file next to them is a disk hit.
+(d) SIGINT to the node during a build: exit status 0 within a generous hang bound (the
+    2 s target is measured in benchmarks/bench_node.py), no process left, and every file
+    in the cache directory loads (or there is none), no temporary file left.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from ros_support import (
+    ROBOT,
+    START_BODY,
+    START_STANCE,
+    leftover_processes,
+    model_of,
+    ros_arguments,
+    stance_of,
+    start_pair,
+    stop_pair,
+    timed_stop,
+    wrapped,
+)
+from sensor_msgs.msg import MultiDOFJointState
+
+from fws_planner.core import margin
+from fws_planner.core.bodyspace import body_map
+from fws_planner.core.tree import build_force_workspace
+from fws_planner.exceptions import FwsError
+from fws_planner.planning import planner
+from fws_planner.planning.cache import FORMAT_VERSION, FwCache, _checksum, cache_key
+from fws_planner.planning.stance import Stance, pose_from_joint_angles, q_from_joint_angles
+from fws_planner.ros.node_demo import (
+    DEMO_GOAL,
+    PlannerClient,
+    RosProcess,
+    joint_error,
+    ros_env,
+    start_process,
+)
+from msg_adapters.contacts import contacts_to_msg
+from msg_adapters.diagnostics import diagnostics_from_msg
+from msg_adapters.grid import occupancy_from_body_map, occupancy_from_msg
+from msg_adapters.paths import Endpoint, PlanRequest, chart_path_from_msg
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
+
+L = ROBOT.L
+CHART = START_STANCE.chart
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+# ----------------------------------------------------------------- the node alone + a client
+@dataclass
+class Alone:
+    """A planner process with no mock: the test's client plays the robot."""
+
+    planner: RosProcess
+    client: PlannerClient
+    cache: Path
+    pub_stance: object = None
+    pids: set[int] = field(default_factory=set)
+
+    def log(self) -> str:
+        return self.planner.log()
+
+    def publish_stance(self, stance: Stance) -> int:
+        """Publish ``stance``; the index of the status lines that follow."""
+        k = len(self.client.snapshot("status"))
+        self.pub_stance.publish(contacts_to_msg(list(stance.contacts(L))))
+        return k
+
+
+def start_alone(logs: Path, params: dict[str, object]) -> Alone:
+    cache = logs / "cache"
+    planner_ = start_process("fws_planner.node",
+                             ros_arguments({"cache.directory": str(cache), **params}),
+                             ros_env(), logs / "planner.log", "planner")
+    a = Alone(planner_, PlannerClient(name="fws_fault_client"), cache, pids={planner_.pid})
+    a.pub_stance = a.client.node.create_publisher(MultiDOFJointState, "/stance", LATCHED)
+    ok = a.client.wait_for_services(90) and a.client.wait_for(
+        lambda: a.pub_stance.get_subscription_count() > 0 and hears_status(a.client), 30)
+    if not ok:
+        stop_alone(a)
+        raise RuntimeError(f"the planner did not come up\n{a.log()[-3000:]}")
+    return a
+
+
+def hears_status(client: PlannerClient) -> bool:
+    """The client's ~/status subscription is matched (else the first lines are lost)."""
+    return any(sub.topic_name == f"{client.planner}/status" and sub.get_publisher_count() > 0
+               for sub in client.node.subscriptions)
+
+
+def stop_alone(a: Alone) -> int | None:
+    a.client.close()
+    return a.planner.stop(5.0)
+
+
+@pytest.fixture
+def alone_factory(tmp_path):
+    """start(params) -> Alone; everything started is stopped, even on failure."""
+    started: list[Alone] = []
+
+    def start(params: dict[str, object], logs: Path | None = None) -> Alone:
+        logs = logs or tmp_path
+        logs.mkdir(parents=True, exist_ok=True)
+        a = start_alone(logs, params)
+        started.append(a)
+        return a
+    yield start
+    for a in started:
+        stop_alone(a)
+        assert not leftover_processes(a.pids)
+
+
+def diagnostics(client: PlannerClient) -> dict[str, str]:
+    d = client.snapshot("diagnostics")
+    return dict(diagnostics_from_msg(d)[0].values) if d is not None and d.status else {}
+
+
+def library_raster(stance: Stance, depth: int = 6, pose: int = 1):
+    fw = build_force_workspace(model_of(stance, pose), depth=depth)
+    return fw, occupancy_from_body_map(body_map(fw, 0.005, "down", y_offset=stance.y_left))
+
+
+def same_raster(msg, want) -> bool:
+    got = occupancy_from_msg(msg)
+    return (got.data.shape == want.data.shape and np.array_equal(got.data, want.data)
+            and got.origin == pytest.approx(want.origin))
+
+
+# ================================================================= (a) the mock killed
+@pytest.fixture
+def pair(tmp_path):
+    p = start_pair(tmp_path, {"body_speed": 0.02, "diagnostics_period": 0.5})
+    try:
+        yield p
+    finally:
+        stop_pair(p)
+        assert not leftover_processes(p.pids)
+
+
+def mock_q(client, stance: Stance) -> np.ndarray:
+    """The mock's configuration in ``stance`` from its joint states (NaN if they are of
+    another stance)."""
+    js = client.snapshot("joint_states")
+    try:
+        th = [dict(zip(js.name, js.position))[n] for n in stance.joint_names]
+        model = model_of(stance, pose_from_joint_angles(model_of(stance), th) or 1)
+        return q_from_joint_angles(model, th, 2e-3)
+    except (KeyError, FwsError):
+        return np.full(2, np.nan)
+
+
+def test_mock_killed_mid_trajectory_and_restarted(pair, tmp_path):
+    c = pair.client
+    fw0 = build_force_workspace(model_of(START_STANCE), depth=6)
+    map0 = occupancy_from_msg(c.get_map().map)
+    resp = c.plan(PlanRequest(None, Endpoint("world", *DEMO_GOAL)))
+    cp = chart_path_from_msg(resp.plan)
+    assert cp.duration > 2.0, "test premise: a trajectory long enough to be interrupted"
+    start_err = joint_error(c)
+    assert c.wait_for(lambda: joint_error(c) < 0.5 * start_err, cp.duration, 0.02)
+
+    # (1) SIGKILL mid-trajectory
+    pair.mock.send(signal.SIGKILL)
+    pair.mock.popen.wait(10)
+    time.sleep(0.3)  # the last joint states in flight
+    q_dead = mock_q(c, START_STANCE)
+    assert joint_error(c) > 1e-3, "killed before it reached the goal"
+    k = len(c.snapshot("status"))
+    time.sleep(1.5)  # longer than the mock's stance period: nothing more comes
+
+    # ... the node keeps its last good stance, FW and joint state, and keeps answering
+    assert pair.planner.alive()
+    assert same_raster(c.get_map().map, map0)
+    d = diagnostics(c)
+    assert d["stance"] == CHART and d["building"] == "False" and d["bugs"] == "0"
+    resp = c.plan(PlanRequest(None, Endpoint("world", *START_BODY)))  # from where it died
+    cp = chart_path_from_msg(resp.plan)
+    assert cp.points and np.max(np.abs(wrapped(np.array(cp.points[0].q) - q_dead))) < 1e-6
+    assert margin.feasible(fw0.model, np.array([p.q for p in cp.points])).all()
+    assert not [s for s in c.snapshot("status")[k:] if "refused" in s or "BUG" in s]
+
+    # (2) a new mock, in another stance: the node takes it, builds its FW, plans from it
+    new_stance, new_body = Stance("limb1", "limb2", 0.02, 0.05), (0.20, 0.17)
+    k = len(c.snapshot("status"))
+    pair.mock = start_process("fws_planner.mock_climber", ros_arguments({
+        "stance.y_left": new_stance.y_left, "stance.y_right": new_stance.y_right,
+        "start_body": list(new_body)}), ros_env(), tmp_path / "mock2.log", "mock")
+    pair.pids.add(pair.mock.pid)
+    assert c.status_after(k, f"FW ready for {CHART}", 60), pair.logs_text()
+    assert c.wait_for(lambda: stance_of(c.snapshot("stance")).same_as(new_stance), 30)
+    fw1, raster1 = library_raster(new_stance)
+    assert c.wait_for(lambda: same_raster(c.get_map().map, raster1), 20), pair.logs_text()
+    q_new = planner.resolve_body(fw1, (new_body[0], new_body[1] - new_stance.y_left))
+    assert c.wait_for(lambda: np.max(np.abs(wrapped(mock_q(c, new_stance) - q_new))) < 1e-9,
+                      20), "the new mock stays at its start until it gets a plan"
+    goal = (0.15, 0.22)
+    n_traj = len(c.snapshot("trajectories"))
+    resp = c.plan(PlanRequest(None, Endpoint("world", *goal)))
+    cp = chart_path_from_msg(resp.plan)
+    assert cp.points, pair.logs_text()
+    qs = np.array([p.q for p in cp.points])
+    assert np.max(np.abs(wrapped(qs[0] - q_new))) < 2e-3  # from the new robot's state
+    assert new_stance.to_world(fw1.model.body_position(qs[-1])) == pytest.approx(goal, abs=1e-6)
+    assert margin.feasible(fw1.model, qs).all()
+    assert c.wait_for(lambda: len(c.snapshot("trajectories")) > n_traj, 10)
+    assert c.wait_for(lambda: joint_error(c) < 1e-3, cp.duration + 15, 0.05), pair.logs_text()
+    body = fw1.model.body_position(mock_q(c, new_stance))
+    assert new_stance.to_world(body) == pytest.approx(goal, abs=1e-3)
+    assert diagnostics(c).get("bugs") == "0"
+
+
+# ================================================================= (b) a stale build
+DEEP = 11  # ~1-3 s per build here: long enough to be interrupted
+
+
+def test_a_build_interrupted_by_a_stance_change_is_never_served(alone_factory):
+    a = alone_factory({"depth": DEEP, "build_timeout": 60.0, "diagnostics_period": 0.5})
+    c = a.client
+    old, new = Stance("limb1", "limb2", 0.0, 0.0), Stance("limb3", "limb2", 0.1, 0.13)
+    k = a.publish_stance(old)
+    assert c.status_after(k, f"stance {old.chart}", 30) and c.status_after(k, "building FW", 5)
+    a.publish_stance(new)
+    # requests made now wait; every answer must be the new stance's
+    maps = [c.get_map(timeout=90) for _ in range(2)]
+    plans = [c.plan(PlanRequest(Endpoint("world", 0.20, 0.25), Endpoint("world", 0.15, 0.30)),
+                    timeout=90)]
+    assert c.status_after(k, f"stale FW build for {old.chart} dropped", 30), a.log()[-3000:]
+    assert c.status_after(k, f"FW ready for {new.chart}", 30), a.log()[-3000:]
+    _fw, want = library_raster(new, depth=DEEP)
+    for m in maps:
+        assert same_raster(m.map, want)
+    assert c.wait_for(lambda: c.snapshot("force_workspace") is not None
+                      and same_raster(c.snapshot("force_workspace"), want), 10)
+    for p in plans:
+        cp = chart_path_from_msg(p.plan)
+        assert cp.points and {q.chart for q in cp.points} == {new.chart}
+    time.sleep(1.0)
+    lines = c.snapshot("status")[k:]
+    assert not [s for s in lines if f"FW ready for {old.chart}" in s or "BUG" in s], lines
+    d = c.wait_for(lambda: diagnostics(c) or None, 5)
+    assert int(d["stale_dropped"]) >= 1 and d["stance"] == new.chart
+    assert same_raster(c.get_map().map, want)  # and later still
+
+
+# ================================================================= (c) bad cache files
+def _rewrite(path: Path, edit, fix_checksum: bool) -> None:
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    header = json.loads(bytes(arrays.pop("header")).decode())
+    edit(header, arrays)
+    if fix_checksum:
+        header["checksum"] = _checksum({k: v for k, v in header.items() if k != "checksum"},
+                                       arrays)
+    with open(path, "wb") as f:
+        np.savez(f, header=np.frombuffer(json.dumps(header).encode(), dtype=np.uint8), **arrays)
+
+
+def _foreign_npz(path: Path, other: Path) -> None:
+    """Another program's archive, with arrays of the same names as ours."""
+    with np.load(other, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files if k != "header"}
+    with open(path, "wb") as f:
+        np.savez(f, header=np.frombuffer(b'{"format": "someone-else", "version": 1}',
+                                         dtype=np.uint8), **arrays)
+
+
+def _flip_a_label(h, arrays):
+    arrays["label"] = arrays["label"].copy()
+    arrays["label"][len(arrays["label"]) // 2] ^= 1
+
+
+#: name -> (how the file is spoilt, what the cache's log line says)
+SPOILERS = {
+    "truncated": (lambda p, other: p.write_bytes(p.read_bytes()[: p.stat().st_size // 2]),
+                  "unreadable"),
+    "random bytes": (lambda p, other: p.write_bytes(os.urandom(p.stat().st_size)), "unreadable"),
+    "foreign npz": (_foreign_npz, "not a force-workspace cache file"),
+    "payload changed": (lambda p, other: _rewrite(p, _flip_a_label, False),
+                        "checksum mismatch (corrupted)"),
+    "newer format version": (lambda p, other: _rewrite(
+        p, lambda h, a: h.update(version=FORMAT_VERSION + 1), True),
+        f"format version {FORMAT_VERSION + 1}"),
+    "older engine": (lambda p, other: _rewrite(p, lambda h, a: h.update(engine=-1), True),
+                     "built by engine version -1"),
+    "another key's file": (lambda p, other: p.write_bytes(other.read_bytes()),
+                           "written for another model, depth or test"),
+}
+
+
+def test_bad_files_in_the_cache_are_detected_rebuilt_and_not_loaded(alone_factory, tmp_path):
+    cache_dir = tmp_path / "cache"
+    stances = {name: Stance("limb1", "limb2", 0.0, 0.01 * (i + 1))
+               for i, name in enumerate(["sound", *SPOILERS])}
+    fresh = FwCache(16, cache_dir)
+    paths = {}
+    for name, st_ in stances.items():
+        model = model_of(st_)
+        fresh.get_or_build(model, 6)
+        paths[name] = fresh.path_for(cache_key(model, 6))
+    for name, (spoil, _why) in SPOILERS.items():
+        spoil(paths[name], paths["sound"])
+
+    a = alone_factory({"diagnostics_period": 0.3})
+    assert a.cache == cache_dir
+    c = a.client
+    for name, st_ in stances.items():
+        k = a.publish_stance(st_)
+        line = c.status_after(k, f"FW ready for {st_.chart}", 60)
+        assert line, a.log()[-3000:]
+        if name == "sound":
+            assert "cache hit" in line, line
+        else:
+            assert "built in" in line, (name, line)  # rebuilt: the bad file was not used
+        _fw, want = library_raster(st_)
+        assert same_raster(c.get_map().map, want), name  # what is served is right
+    log = a.log()
+    for name, (_spoil, why) in SPOILERS.items():
+        assert f"ignoring {paths[name]}: {why}" in log, (name, log[-3000:])
+
+    def counted():
+        d = diagnostics(c)
+        return d if d.get("fw_cache.builds") == str(len(SPOILERS)) else None
+    d = c.wait_for(counted, 10)
+    assert d and d["fw_cache.disk_hits"] == "1", diagnostics(c)
+    # every bad file was replaced by a sound one; nothing else is in the directory
+    check = FwCache(16, cache_dir)
+    for name, st_ in stances.items():
+        fw, hit = check.get_or_build(model_of(st_), 6)
+        assert hit, name
+        assert np.array_equal(fw.label, build_force_workspace(model_of(st_), depth=6).label)
+    assert check.stats.disk_hits == len(stances) and check.stats.builds == 0
+    assert sorted(cache_dir.iterdir()) == sorted(paths.values())
+
+
+# ================================================================= (d) SIGINT during a build
+@pytest.mark.parametrize("delay", [0.2, 1.2, "ready"])
+def test_sigint_during_a_build_exits_cleanly_and_leaves_a_sound_cache(alone_factory, delay):
+    """SIGINT 0.2 s and 1.2 s into a build (it is still running), and as soon as the FW is
+    ready (its file just written: it must load)."""
+    depth = 12  # the deepest the node allows: the longest build, 2-4 s here
+    a = alone_factory({"depth": depth})
+    stance = Stance("limb1", "limb2", 0.0, 0.02)
+    k = a.publish_stance(stance)
+    assert a.client.status_after(k, "building FW", 30), a.log()[-3000:]
+    if delay == "ready":
+        assert a.client.status_after(k, "FW ready", 60), a.log()[-3000:]
+    else:
+        time.sleep(delay)
+    done = any("FW ready" in s for s in a.client.snapshot("status")[k:])
+    code, seconds = timed_stop(a.planner, signal.SIGINT)
+    when = "once the FW was ready" if delay == "ready" else f"{delay} s into the build"
+    print(f"SIGINT {when} (depth {depth}, FW ready before it: {done}): exit {code} after "
+          f"{seconds:.2f} s")
+    assert code == 0, a.log()[-3000:]
+    assert seconds < 5.0  # a hang bound; benchmarks/bench_node.py measures the 2 s target
+    assert not leftover_processes(a.pids)
+    # the cache: this stance's file loads, or there is none; nothing else, no temp file
+    files = sorted(a.cache.iterdir()) if a.cache.exists() else []
+    check = FwCache(1, a.cache)
+    model = model_of(stance)
+    assert all(f == check.path_for(cache_key(model, depth)) for f in files), files
+    assert files or not done  # a FW served was written first
+    if files:
+        fw, hit = check.get_or_build(model, depth)
+        assert hit and check.stats.disk_hits == 1 and fw.stats.count["feasible"] > 0
