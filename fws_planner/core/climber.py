@@ -25,6 +25,7 @@ import numpy as np
 from fws_planner.core import dual, statics
 from fws_planner.core import interval as iv
 from fws_planner.core import kinematics as kin
+from fws_planner.core.angles import wrap_angle
 from fws_planner.core.params import ClimberParams
 from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
 from fws_planner.exceptions import ParameterError
@@ -148,7 +149,7 @@ class PlanarClimber:
         ok = np.ones(q.shape[:-1], dtype=bool)
         with np.errstate(invalid="ignore"):
             for i, th in enumerate(self._joint_angles(q)):
-                w = kin.wrap_angle(th)
+                w = wrap_angle(th)
                 ok &= (w >= p.joint_min[i]) & (w <= p.joint_max[i])
         return ok
 

@@ -108,11 +108,6 @@ def ik_limb1(X: np.ndarray, a: float, b: float, elbow: str = "down") -> np.ndarr
     return np.where(ok[..., None], q, np.nan)
 
 
-def wrap_angle(t):
-    """Wrap angles to [-pi, pi)."""
-    return (np.asarray(t) + np.pi) % (2 * np.pi) - np.pi
-
-
 def joint_angles(q1, q2, J1: Vec, X2: Vec, J3: Vec, C_R: Vec):
     """Relative joint angles (rad), unwrapped: knee 1, body joint 2, knee 3.
 

@@ -24,13 +24,16 @@ True
 from __future__ import annotations
 
 import itertools
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from fws_planner.core import celltests, margin
+from fws_planner.core.progress import progress_bar
 from fws_planner.core.robot import (
     BIND_JOINT,
     BIND_KINEMATIC,
@@ -75,6 +78,9 @@ class TreeStats:
         }
 
 
+_T = TypeVar("_T")
+
+
 @dataclass(frozen=True, eq=False)
 class ForceWorkspace:
     """A built FW: leaves of the 2^n-tree as parallel arrays (one row per leaf).
@@ -91,6 +97,10 @@ class ForceWorkspace:
     upper_row, lower_row: (N,) binding rows at the centre (-1 where none).
     binding: (N,) code: BIND_KINEMATIC, BIND_JOINT, a force row index, or BIND_NONE.
     stats: build statistics.
+
+    Data derived from the leaves (the point-location table, the search graph, the
+    planner's cell arrays, ...) is built on first use by :meth:`derived` and lives as long
+    as the FW does.
     """
 
     model: Any
@@ -104,7 +114,8 @@ class ForceWorkspace:
     lower_row: np.ndarray
     binding: np.ndarray
     stats: TreeStats
-    _locator: dict = field(default_factory=dict, repr=False)
+    _derived: dict = field(default_factory=dict, repr=False)
+    _derived_lock: Any = field(default_factory=threading.Lock, repr=False)
 
     # ----------------------------------------------------------------- geometry
     @property
@@ -138,7 +149,7 @@ class ForceWorkspace:
         q = np.asarray(q, dtype=float)
         shape = q.shape[:-1]
         q = wrap_into(self.model, q.reshape(-1, self.model.dim))
-        locator = self._locator or self._build_locator()
+        locator = self.derived("locator", _build_locator)
         out = np.full(q.shape[0], -1, dtype=np.int64)
         for lev, (keys, rows) in locator.items():
             m = 1 << lev
@@ -155,17 +166,39 @@ class ForceWorkspace:
         """Label of the leaf containing each q (..., n)."""
         return self.label[self.locate(q)]
 
-    def _build_locator(self) -> dict:
-        """Sorted keys per level. Built whole, then published by one reference swap, so a
-        thread never sees a half-built table (two threads may both build it: harmless)."""
-        table = {}
-        for lev in np.unique(self.level):
-            rows = np.nonzero(self.level == lev)[0]
-            keys = linear_index(self.index[rows], 1 << int(lev))
-            order = np.argsort(keys)
-            table[int(lev)] = (keys[order], rows[order])
-        object.__setattr__(self, "_locator", table)
-        return table
+    def derived(self, name: str, build: Callable[[ForceWorkspace], _T]) -> _T:
+        """Data derived from this FW, built by ``build(self)`` on first use and kept with it.
+
+        Thread-safe: the value is built outside the lock and published once, so a reader
+        never sees a half-built value (two threads may both build it; the first one
+        published wins and both get it). The value is released with the FW.
+
+        Parameters
+        ----------
+        name : str
+            Key of the derived data, one per kind (``"locator"``, ``"search_graph"``, ...).
+        build : callable
+            ``build(fw)`` returns the value.
+
+        Returns
+        -------
+        object
+            The value stored under ``name``.
+
+        Examples
+        --------
+        >>> from fws_planner import ClimberParams, PlanarClimber
+        >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), 3)
+        >>> fw.derived("n_feasible", lambda f: int((f.label == FEASIBLE).sum())) >= 0
+        True
+        """
+        try:
+            return self._derived[name]
+        except KeyError:
+            pass
+        value = build(self)
+        with self._derived_lock:
+            return self._derived.setdefault(name, value)
 
     # ----------------------------------------------------------------- export
     def cells(self) -> list[dict[str, Any]]:
@@ -208,6 +241,17 @@ def wrap_into(model, q: np.ndarray) -> np.ndarray:
         if per:
             q[..., j] = model.lower[j] + np.mod(q[..., j] - model.lower[j], span[j])
     return q
+
+
+def _build_locator(fw: ForceWorkspace) -> dict:
+    """Point-location table of ``fw``: per level, the sorted linear keys and their rows."""
+    table = {}
+    for lev in np.unique(fw.level):
+        rows = np.nonzero(fw.level == lev)[0]
+        keys = linear_index(fw.index[rows], 1 << int(lev))
+        order = np.argsort(keys)
+        table[int(lev)] = (keys[order], rows[order])
+    return table
 
 
 def linear_index(idx: np.ndarray, m: int) -> np.ndarray:
@@ -366,8 +410,4 @@ def _merge(level, index, label, n):
 
 
 def _progress(total: int, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc="FW levels", unit="level", delay=1.0, leave=False)
+    return progress_bar(total, enabled=enabled, desc="FW levels", unit="level", delay=1.0)

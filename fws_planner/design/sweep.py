@@ -39,7 +39,6 @@ import itertools
 import json
 import math
 import os
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -51,6 +50,7 @@ import numpy as np
 
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
+from fws_planner.core.progress import progress_bar
 from fws_planner.core.tree import MAX_DEPTH, build_force_workspace
 from fws_planner.design import measures as design
 from fws_planner.exceptions import InputError, ParameterError
@@ -399,12 +399,8 @@ def run_sweep(
         write_atomic(out, document())
     except OSError as exc:
         raise InputError(f"cannot write {out}: {exc}") from None
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(grid_points), initial=reused, unit="FW", desc="sweep",
-                   smoothing=0.0, file=sys.stderr, dynamic_ncols=True)
+    bar = progress_bar(len(grid_points), enabled=progress, initial=reused, unit="FW",
+                       desc="sweep", smoothing=0.0, dynamic_ncols=True, leave=True)
     tasks = [spec.task(v) for v in todo]
     computed = 0
     last_write = time.monotonic()

@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fws_planner.core.angles import wrapped_difference
+
 NAN2 = (math.nan, math.nan)
 NAN3 = (math.nan, math.nan, math.nan)
 
@@ -57,11 +59,6 @@ class TimeLaw:
         db = math.hypot(b1[0] - b0[0], b1[1] - b0[1])
         t = max(float(np.max(dq)) / self.joint_speed, db / self.body_speed)
         return t if math.isfinite(t) and t > self.min_step else self.min_step
-
-
-def wrapped_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a - b wrapped to [-pi, pi) (angles of periodic axes)."""
-    return (a - b + np.pi) % (2 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)

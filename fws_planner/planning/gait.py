@@ -46,9 +46,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-import threading
 import time
-import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -56,6 +54,7 @@ import numpy as np
 
 from fws_planner.core import margin
 from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.progress import progress_bar
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning.cache import FwCache
@@ -509,16 +508,9 @@ def _best_foothold(params, stance: Stance, lift_left: bool, ml: int, mr: int, s_
     return best
 
 
-_SCORES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_SCORES_LOCK = threading.Lock()
-
-
 def _score_memo(fw) -> dict:
-    with _SCORES_LOCK:
-        memo = _SCORES.get(fw)
-        if memo is None:
-            memo = _SCORES[fw] = {}
-    return memo
+    """Screening scores of candidate footholds computed on ``fw`` (kept with the FW)."""
+    return fw.derived("gait_scores", lambda _fw: {})
 
 
 def _next_chart(model, cand: Stance, lift_left: bool, pts: _Points):
@@ -592,9 +584,5 @@ def _transfer_option(cand: Stance, fw_new, lift_left: bool, pts: _Points, fw, W:
 
 
 def _bar(total: float, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=float(total), desc="climb", unit="m", delay=1.0, leave=False,
+    return progress_bar(float(total), enabled=enabled, desc="climb", unit="m", delay=1.0,
                 bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} m [{elapsed}]")

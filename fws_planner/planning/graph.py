@@ -38,17 +38,11 @@ True
 
 from __future__ import annotations
 
-import threading
-import weakref
-
 import networkx as nx
 import numpy as np
 
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.core.tree import linear_index
-
-_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_LOCK = threading.Lock()
 
 #: Default alpha of the ``margin`` edge attribute (the paper's value).
 DEFAULT_ALPHA = 5.0
@@ -186,26 +180,16 @@ def build_search_graph(fw) -> nx.Graph:
 
 def search_graph(fw) -> nx.Graph:
     """The search graph of ``fw``, built on first use and cached with the FW."""
-    with _LOCK:
-        g = _CACHE.get(fw)
-    if g is None:
-        g = build_search_graph(fw)
-        with _LOCK:
-            g = _CACHE.setdefault(fw, g)
-    return g
+    return fw.derived("search_graph", build_search_graph)
 
 
 def components(fw) -> np.ndarray:
     """Connected-component label of every leaf of ``fw`` (-1 for non-feasible leaves)."""
-    with _LOCK:
-        comp = _COMPONENTS.get(fw)
-    if comp is None:
-        comp = np.full(fw.n_leaves, -1, dtype=np.int64)
-        for c, nodes in enumerate(nx.connected_components(search_graph(fw))):
-            comp[list(nodes)] = c
-        with _LOCK:
-            comp = _COMPONENTS.setdefault(fw, comp)
+    return fw.derived("components", _components)
+
+
+def _components(fw) -> np.ndarray:
+    comp = np.full(fw.n_leaves, -1, dtype=np.int64)
+    for c, nodes in enumerate(nx.connected_components(search_graph(fw))):
+        comp[list(nodes)] = c
     return comp
-
-
-_COMPONENTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -42,9 +42,7 @@ Example
 from __future__ import annotations
 
 import math
-import threading
 import time
-import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -207,18 +205,8 @@ class _Cells:
         return self.raster[key]
 
 
-_CELLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_CELLS_LOCK = threading.Lock()
-
-
 def _cells(fw) -> _Cells:
-    with _CELLS_LOCK:
-        c = _CELLS.get(fw)
-    if c is None:
-        c = _Cells(fw)
-        with _CELLS_LOCK:
-            c = _CELLS.setdefault(fw, c)
-    return c
+    return fw.derived("planner_cells", _Cells)
 
 
 # --------------------------------------------------------------------------- inputs

@@ -46,6 +46,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from fws_planner.core import kinematics as kin
+from fws_planner.core.angles import wrap_angle
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import InputError
 
@@ -225,7 +226,7 @@ def joint_angles(model, q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     J1, X2, J3 = model.points(q)
     th = kin.joint_angles(q[..., 0], q[..., 1], J1, X2, J3, model.contact_right)
-    return np.stack([kin.wrap_angle(t) for t in th], axis=-1)
+    return np.stack([wrap_angle(t) for t in th], axis=-1)
 
 
 def _loop_vector(th: np.ndarray, a: float, b: float) -> np.ndarray:
@@ -248,7 +249,7 @@ def _chain_from_angles(model, th: np.ndarray, tolerance: float):
         raise InputError(f"joint angles {np.round(th, 4).tolist()} do not close the loop "
                          f"between the contacts (off by {residual:.4g} m)")
     q2 = math.atan2(p.h, p.L) - math.atan2(v[1], v[0])
-    q = kin.wrap_angle(np.array([q2 - th[0], q2]))
+    q = wrap_angle(np.array([q2 - th[0], q2]))
     x2 = model.body_position(q)
     knee = (float(x2[0]) + p.b * math.cos(q2 + th[1]), float(x2[1]) + p.b * math.sin(q2 + th[1]))
     return q, x2, knee

@@ -86,7 +86,6 @@ def test_seam_edges_on_periodic_axes_and_none_on_a_bounded_axis():
 
 
 def test_graph_cached_with_the_fw_and_released_with_it():
-    from fws_planner.planning import graph as fwgraph
 
     fw = _climber("table2", 1, 5)
     g = search_graph(fw)
@@ -101,11 +100,11 @@ def test_graph_cached_with_the_fw_and_released_with_it():
     import weakref
 
     fw_ref, g_ref = weakref.ref(fw), weakref.ref(g)
-    assert fw in fwgraph._CACHE and other in fwgraph._CACHE
+    assert fw.derived("search_graph", None) is g
     del fw, g, comp
     gc.collect()
     assert fw_ref() is None and g_ref() is None
-    assert other in fwgraph._CACHE
+    assert other.derived("search_graph", None) is search_graph(other)
 
 
 def test_empty_fw_gives_empty_graph():

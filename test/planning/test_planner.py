@@ -12,6 +12,7 @@ import pytest
 from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
 from fws_planner.core import margin
 from fws_planner.core.analytic import BallModel
+from fws_planner.core.angles import wrap_angle
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning.graph import components
@@ -245,7 +246,7 @@ class Shifted:
 
     def ik_body(self, X, elbow="down"):
         q = self.base.ik_body(X, elbow) + self.offset
-        return (q + np.pi) % (2 * np.pi) - np.pi
+        return wrap_angle(q)
 
 
 def test_path_across_the_seam_is_found_and_continuous(fw2):
@@ -255,7 +256,7 @@ def test_path_across_the_seam_is_found_and_continuous(fw2):
     a, b = resolve_body(fw, A_BODY), resolve_body(fw, B_BODY)
     p = plan(fw, a, b, weight="distance")
     qs = p.qs
-    wrapped = (qs[:, 0] + np.pi) % (2 * np.pi) - np.pi
+    wrapped = wrap_angle(qs[:, 0])
     assert np.any(np.abs(np.diff(wrapped)) > np.pi), "the path does not cross the seam"
     assert np.abs(np.diff(qs, axis=0)).max() <= p.stats["spacing"] + 1e-9  # continuous
     assert verify_path(shifted, qs) > 0 and margin.feasible(shifted, qs).all()

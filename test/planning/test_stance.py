@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fws_planner.core import margin
+from fws_planner.core.angles import wrapped_difference
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import InputError
@@ -20,7 +21,6 @@ from fws_planner.planning.chart_path import (
     assemble,
     trajectory_segments,
     transfer_gaps,
-    wrapped_difference,
 )
 from fws_planner.planning.stance import (
     Contact,
