@@ -13,9 +13,10 @@ means "from the current joint_states" (:data:`None`).
 
 Example
 -------
->>> from fws_planner.planning.chart_path import ChartPath, ChartPoint
->>> p = ChartPath((ChartPoint("stance/limb1-limb2", (0.1, 1.2), 0.0),
-...                ChartPoint("stance/limb1-limb2", (0.2, 1.1), 0.5)))
+>>> from fws_planner.planning.chart_path import ChartPath
+>>> from fws_planner.planning.waypoint import Waypoint
+>>> p = ChartPath((Waypoint((0.1, 1.2), chart="stance/limb1-limb2", t=0.0),
+...                Waypoint((0.2, 1.1), chart="stance/limb1-limb2", t=0.5)))
 >>> back = chart_path_from_msg(chart_path_to_msg(p))
 >>> [(pt.chart, pt.q, pt.t) for pt in back.points] == [(pt.chart, pt.q, pt.t) for pt in p.points]
 True
@@ -33,8 +34,9 @@ from nav_msgs.srv import GetPlan
 from std_msgs.msg import Header
 
 from fws_planner.exceptions import InputError
-from fws_planner.planning.chart_path import ChartPath, ChartPoint
+from fws_planner.planning.chart_path import ChartPath
 from fws_planner.planning.stance import WORLD, parse_chart
+from fws_planner.planning.waypoint import Waypoint
 from msg_adapters.stamps import seconds_from_time, time_from_seconds
 
 
@@ -61,8 +63,8 @@ def chart_path_from_msg(msg: Path) -> ChartPath:
         if parse_chart(ps.header.frame_id) is None:
             raise InputError(f"pose {i} in frame {ps.header.frame_id!r} is not a stance chart")
         pos = ps.pose.position
-        pts.append(ChartPoint(ps.header.frame_id, (float(pos.x), float(pos.y)),
-                              seconds_from_time(ps.header.stamp)))
+        pts.append(Waypoint((float(pos.x), float(pos.y)), chart=ps.header.frame_id,
+                            t=seconds_from_time(ps.header.stamp)))
     return ChartPath(tuple(pts))
 
 

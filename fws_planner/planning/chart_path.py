@@ -14,9 +14,10 @@ joints of the pair, their angles (rad) and torques (N m), times from the segment
 
 Example
 -------
+>>> from fws_planner.planning.waypoint import Waypoint
 >>> law = TimeLaw(body_speed=0.1, joint_speed=1.0, transfer_duration=0.5, min_step=0.01)
 >>> p = assemble([Segment("stance/limb1-limb2", [
-...     Sample((0.0, 1.0), (0.1, -0.1)), Sample((0.0, 1.2), (0.12, -0.1))])], law)
+...     Waypoint((0.0, 1.0), (0.1, -0.1)), Waypoint((0.0, 1.2), (0.12, -0.1))])], law)
 >>> [round(pt.t, 3) for pt in p.points]
 [0.0, 0.2]
 """
@@ -25,14 +26,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from fws_planner.core.angles import wrapped_difference
-
-NAN2 = (math.nan, math.nan)
-NAN3 = (math.nan, math.nan, math.nan)
+from fws_planner.planning.waypoint import Waypoint
 
 
 @dataclass(frozen=True)
@@ -62,57 +61,19 @@ class TimeLaw:
 
 
 @dataclass(frozen=True)
-class Sample:
-    """A waypoint before timing: q (rad), body in ``world`` (m), and what goes with it."""
-
-    q: tuple[float, ...]
-    body: tuple[float, float]
-    torques: tuple[float, float, float] = NAN3
-    friction_ratio: tuple[float, float] = NAN2
-    d_star: float = math.nan
-    joint_angles: tuple[float, float, float] = NAN3
-
-
-@dataclass(frozen=True)
 class Segment:
-    """Samples that all lie in one chart."""
+    """Waypoints that all lie in one chart (their own ``chart`` and ``t`` are not set yet)."""
 
     chart: str
-    samples: list[Sample]
+    samples: list[Waypoint]
     joint_names: tuple[str, str, str] = ("", "", "")
-
-
-@dataclass(frozen=True)
-class ChartPoint:
-    """One point of a plan.
-
-    Attributes
-    ----------
-    chart: ``stance/<left>-<right>``.
-    q: joint coordinates in that chart (rad).
-    t: time from the start (s).
-    body: body position in ``world`` (m); NaN if unknown.
-    torques: joint torques tau1..3 (N m) at the margin-maximising squeeze; NaN if unknown.
-    friction_ratio: tangential / normal force at the left and right contact; NaN if unknown.
-    d_star: the margin (N); NaN if unknown.
-    joint_angles: angles of the pair's joints 1..3 (rad); NaN if unknown.
-    """
-
-    chart: str
-    q: tuple[float, ...]
-    t: float
-    body: tuple[float, float] = NAN2
-    torques: tuple[float, float, float] = NAN3
-    friction_ratio: tuple[float, float] = NAN2
-    d_star: float = math.nan
-    joint_angles: tuple[float, float, float] = NAN3
 
 
 @dataclass(frozen=True)
 class ChartPath:
     """A timed plan over one or more stances."""
 
-    points: tuple[ChartPoint, ...]
+    points: tuple[Waypoint, ...]
     joint_names: dict[str, tuple[str, str, str]] = field(default_factory=dict)
 
     def __len__(self) -> int:
@@ -159,10 +120,10 @@ def assemble(segments: Sequence[Segment], law: TimeLaw) -> ChartPath:
     The last sample of a segment and the first of the next are the two sides of a
     transfer; the second is ``law.transfer_duration`` later.
     """
-    points: list[ChartPoint] = []
+    points: list[Waypoint] = []
     names: dict[str, tuple[str, str, str]] = {}
     t = 0.0
-    prev: Sample | None = None
+    prev: Waypoint | None = None
     for k, seg in enumerate(segments):
         names[seg.chart] = seg.joint_names
         for i, s in enumerate(seg.samples):
@@ -171,10 +132,8 @@ def assemble(segments: Sequence[Segment], law: TimeLaw) -> ChartPath:
                     t += law.transfer_duration
                 else:
                     t += law.step(prev.q, s.q, prev.body, s.body)
-            points.append(ChartPoint(seg.chart, tuple(float(v) for v in s.q), t,
-                                     tuple(float(v) for v in s.body), tuple(s.torques),
-                                     tuple(s.friction_ratio), float(s.d_star),
-                                     tuple(s.joint_angles)))
+            points.append(replace(s, q=tuple(float(v) for v in s.q),
+                                  body=tuple(float(v) for v in s.body), chart=seg.chart, t=t))
             prev = s
     return ChartPath(tuple(points), names)
 

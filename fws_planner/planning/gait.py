@@ -4,7 +4,7 @@ The robot of the paper has three identical limbs (links a and b, a knee actuator
 the body at their common joint 2). A :class:`Stance` names the limb on the left wall, the
 limb on the right wall, their contact heights in ``world`` and the pose P of the right
 limb; the third limb is free. The stance's FW is the two-limb FW of the design note with
-h = right_y - left_y, translated by left_y (section 6): one FW per (h, P), served by a
+h = y_right - y_left, translated by y_left (section 6): one FW per (h, P), served by a
 :class:`~fws_planner.planning.cache.FwCache`, covers every stance of a climb.
 
 A climb (:func:`plan_climb`) repeats, from the start stance:
@@ -32,10 +32,11 @@ stays and chosen for margin when a new limb is placed on the right wall.
 Example
 -------
 >>> from fws_planner import ClimberParams
->>> s = Stance("limb_c", 0.8, "limb_b", 0.4, pose=1)
+>>> from fws_planner.planning.stance import Stance
+>>> s = Stance("limb3", "limb2", 0.8, 0.4, pose=1)
 >>> s.h, s.to_dict()["left"]
-(-0.4, {'limb': 'limb_c', 'y': 0.8})
->>> s.model(ClimberParams.from_name("table3")).key() == Stance("limb_a", 1.2, "limb_c", 0.8).model(
+(-0.4, {'limb': 'limb3', 'y': 0.8})
+>>> s.model(ClimberParams.from_name("table3")).key() == Stance("limb1", "limb3", 1.2, 0.8).model(
 ...     ClimberParams.from_name("table3")).key()    # translation invariance: one FW
 True
 
@@ -53,7 +54,6 @@ from typing import Any
 import numpy as np
 
 from fws_planner.core import margin
-from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.progress import progress_bar
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
@@ -66,9 +66,8 @@ from fws_planner.planning.planner import (
     _cells,
     plan,
 )
+from fws_planner.planning.stance import LIMBS, Stance
 
-#: Names of the three identical limbs.
-LIMBS = ("limb_a", "limb_b", "limb_c")
 #: Default distance between candidate foothold heights (m).
 DEFAULT_FOOTHOLD_SPACING = 0.1
 #: Default body-space raster for transfer regions (m).
@@ -79,41 +78,6 @@ SCREEN, SCREEN_SLACK = 4, 1.0
 
 
 # --------------------------------------------------------------------------- results
-@dataclass(frozen=True)
-class Stance:
-    """Which limb touches which wall where.
-
-    Attributes
-    ----------
-    left_limb, right_limb: limb names (see :data:`LIMBS`).
-    left_y, right_y: contact heights in ``world`` (m); the left wall is x = 0, the
-        right wall x = L.
-    pose: P of the right limb (1 elbow-down, 2 elbow-up).
-    """
-
-    left_limb: str
-    left_y: float
-    right_limb: str
-    right_y: float
-    pose: int = 1
-
-    @property
-    def h(self) -> float:
-        """Relative height of the right contact (m)."""
-        return round(self.right_y - self.left_y, 9)
-
-    def model(self, params) -> PlanarClimber:
-        """The two-limb model of this stance (its own frame: left contact at the origin)."""
-        return PlanarClimber(params.with_overrides({"h": self.h}), pose=self.pose)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "left": {"limb": self.left_limb, "y": float(self.left_y)},
-            "right": {"limb": self.right_limb, "y": float(self.right_y)},
-            "pose": int(self.pose),
-        }
-
-
 @dataclass(frozen=True)
 class Transfer:
     """A change of stance at a standstill.
@@ -268,7 +232,8 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
                foothold_spacing: float = DEFAULT_FOOTHOLD_SPACING, cache: FwCache | None = None,
                start_body=None, weight: str = "distance", alpha: float = 5.0, pose: int = 1,
                resolution: float = DEFAULT_RESOLUTION, min_margin: float = 0.5,
-               max_steps: int | None = None, progress: bool = False) -> GaitPlan:
+               max_steps: int | None = None, progress: bool = False,
+               limbs: tuple[str, str, str] = LIMBS) -> GaitPlan:
     """Plan a climb of ``climb`` metres (body rise) between the walls; see the module
     docstring.
 
@@ -288,6 +253,8 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
     min_margin: min(d*)/W a transfer must reach for a higher foothold to be preferred.
     max_steps: give up after this many transfers (default from the climb and spacing).
     progress: show a progress bar (stderr) over the climbed height.
+    limbs: the three limb names: the start stance's left and right limb, then the free one
+        (default :data:`~fws_planner.planning.stance.LIMBS`).
     """
     t0 = time.perf_counter()
     for key, val in (("climb", climb), ("foothold_spacing", foothold_spacing),
@@ -306,20 +273,20 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
     def fw_of(stance: Stance):
         return cache.get_or_build(stance.model(params), depth)[0]
 
-    stance = Stance(LIMBS[0], 0.0, LIMBS[1], round(params.h, 9), pose)
+    stance = Stance(limbs[0], limbs[1], 0.0, round(params.h, 9), pose)
     ml = mr = 0  # foothold indices on the left / right wall
     fw = fw_of(stance)
     q = _start_configuration(fw, start_body)
     comp = int(components(fw)[fw.locate(q)]) if fw.label_at(q[None])[0] == FEASIBLE else \
         int(components(fw)[_attach(fw, _cells(fw), q, components(fw))[0]])
-    y_start = float(fw.model.body_position(q)[1]) + stance.left_y
+    y_start = float(fw.model.body_position(q)[1]) + stance.y_left
     target = y_start + float(climb)
 
     stances, segments, transfers, fws, regions = [stance], [], [], [fw], []
     bar = _bar(climb, progress)
     for _step in range(max_steps + 1):
-        pts = _in_fw(fw, _raster(params, stance.left_y - reach, stance.left_y + reach,
-                                 resolution), stance.left_y, component=comp)
+        pts = _in_fw(fw, _raster(params, stance.y_left - reach, stance.y_left + reach,
+                                 resolution), stance.y_left, component=comp)
         if pts.body.shape[0] == 0:
             raise PlanningError(f"stance {len(stances) - 1} has no feasible body position "
                                 f"connected to the current one at depth {depth}",
@@ -332,40 +299,41 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
         if high.any():
             goal = _final_goal(fw, pts, high, target, s_)
             path = plan(fw, q, goal, weight=weight, alpha=alpha, spacing=spacing,
-                        y_offset=stance.left_y)
+                        y_offset=stance.y_left)
             segments.append(Segment(len(stances) - 1, path))
             break
         if len(transfers) >= max_steps:
             raise PlanningError(f"the climb stalls after {len(transfers)} steps at body height "
                                 f"{float(pts.body[:, 1].max()):.3f} m (target {target:.3f} m)",
                                 "no_connection")
-        lift_left = stance.left_y <= stance.right_y
+        lift_left = stance.y_left <= stance.y_right
+        free = next(limb for limb in limbs if limb not in (stance.left, stance.right))
         option = None
         if same.any() and not same.all():
-            option = _best_foothold(params, stance, lift_left, ml, mr, s_, pts.subset(same), fw,
-                                    fw_of, W, min_margin)
+            option = _best_foothold(params, stance, free, lift_left, ml, mr, s_, pts.subset(same),
+                                    fw, fw_of, W, min_margin)
         if option is None or option.score < min_margin:
-            other = _best_foothold(params, stance, lift_left, ml, mr, s_, pts, fw, fw_of, W,
-                                   min_margin)
+            other = _best_foothold(params, stance, free, lift_left, ml, mr, s_, pts, fw, fw_of,
+                                   W, min_margin)
             if other is not None and (option is None or other.score > option.score):
                 option = other
         if option is None:
             side = "left" if lift_left else "right"
             raise PlanningError(
                 f"no foothold on the {side} wall gives a transfer region from stance "
-                f"{len(stances) - 1} (contacts at {stance.left_y:g} m / {stance.right_y:g} m) "
+                f"{len(stances) - 1} (contacts at {stance.y_left:g} m / {stance.y_right:g} m) "
                 f"at depth {depth}", "no_connection")
         q_from = option.q_from
         path = plan(fw, q, q_from, weight=weight, alpha=alpha, spacing=spacing,
-                    y_offset=stance.left_y)
+                    y_offset=stance.y_left)
         segments.append(Segment(len(stances) - 1, path))
         new = option.stance
         if lift_left:
-            ml = round(new.left_y / s_)
-            placed, lifted = new.left_limb, stance.left_limb
+            ml = round(new.y_left / s_)
+            placed, lifted = new.left, stance.left
         else:
-            mr = round((new.right_y - round(params.h, 9)) / s_)
-            placed, lifted = new.right_limb, stance.right_limb
+            mr = round((new.y_right - round(params.h, 9)) / s_)
+            placed, lifted = new.right, stance.right
         body = option.body
         q_last = np.array(path.waypoints[-1].q)
         transfers.append(Transfer(
@@ -442,8 +410,9 @@ def _final_goal(fw, pts: _Points, high: np.ndarray, target: float, band: float) 
     return pts.q[pick[int(np.nanargmax(d))]]
 
 
-def _best_foothold(params, stance: Stance, lift_left: bool, ml: int, mr: int, s_: float,
-                   pts: _Points, fw, fw_of, W: float, min_margin: float) -> _Option | None:
+def _best_foothold(params, stance: Stance, free: str, lift_left: bool, ml: int, mr: int,
+                   s_: float, pts: _Points, fw, fw_of, W: float,
+                   min_margin: float) -> _Option | None:
     """Choose the next stance. Candidates (footholds from the highest down, and the pose of
     a new right limb) are first ranked by the pointwise transfer score, max over body
     positions of min(d*) of the two stances, which needs no FW; only then is the FW of a
@@ -451,8 +420,8 @@ def _best_foothold(params, stance: Stance, lift_left: bool, ml: int, mr: int, s_
     reach = params.a + params.b
     base = 0.0 if lift_left else round(params.h, 9)
     wall_x = 0.0 if lift_left else params.L
-    lifted_y = stance.left_y if lift_left else stance.right_y
-    keep_y = stance.right_y if lift_left else stance.left_y
+    lifted_y = stance.y_left if lift_left else stance.y_right
+    keep_y = stance.y_right if lift_left else stance.y_left
     # a new contact must lie within reach of some currently reachable body position
     dx = np.abs(pts.body[:, 0] - wall_x)
     rise = np.sqrt(np.maximum(0.0, reach**2 - dx**2))
@@ -461,13 +430,12 @@ def _best_foothold(params, stance: Stance, lift_left: bool, ml: int, mr: int, s_
     top = min(top, keep_y + h_max)
     m_cur = ml if lift_left else mr
     m_top = math.floor((top - base) / s_ + 1e-9)
-    free = next(limb for limb in LIMBS if limb not in (stance.left_limb, stance.right_limb))
     # screen on every SCREEN-th point (a coarser raster): a ranking, refined below
     screen = pts.subset(np.arange(pts.body.shape[0]) % SCREEN == 0)
     d_cur = None
     # the gait repeats itself (translation invariance): remember screening scores per FW,
     # keyed by the screened points and the candidate relative to the current left contact
-    rel = np.round(screen.body - np.array([0.0, stance.left_y]), 9)
+    rel = np.round(screen.body - np.array([0.0, stance.y_left]), 9)
     memo = _score_memo(fw)
     tag = (hashlib.sha1(rel.tobytes() + screen.up.tobytes()).hexdigest(),
            params.with_overrides({"h": 0.0}).key(), lift_left)
@@ -478,12 +446,12 @@ def _best_foothold(params, stance: Stance, lift_left: bool, ml: int, mr: int, s_
         if y_new <= lifted_y:
             break
         if lift_left:
-            cands = [Stance(free, y_new, stance.right_limb, stance.right_y, stance.pose)]
+            cands = [Stance(free, stance.right, y_new, stance.y_right, stance.pose)]
         else:
-            cands = [Stance(stance.left_limb, stance.left_y, free, y_new, p) for p in (1, 2)]
+            cands = [Stance(stance.left, free, stance.y_left, y_new, p) for p in (1, 2)]
         for cand in cands:
-            key = (tag, round(cand.left_y - stance.left_y, 9),
-                   round(cand.right_y - stance.left_y, 9), cand.pose)
+            key = (tag, round(cand.y_left - stance.y_left, 9),
+                   round(cand.y_right - stance.y_left, 9), cand.pose)
             score = memo.get(key)
             if score is None:
                 if d_cur is None:
@@ -518,7 +486,7 @@ def _next_chart(model, cand: Stance, lift_left: bool, pts: _Points):
     possible branch (the new left limb's elbow; the same q when the left limb stays)."""
     if not lift_left:
         return [pts.q]
-    local = pts.body - np.array([0.0, cand.left_y])
+    local = pts.body - np.array([0.0, cand.y_left])
     return [model.ik_body(local, elbow=e) for e in ("down", "up")]
 
 
@@ -527,7 +495,7 @@ def _pointwise_score(params, cand: Stance, lift_left: bool, pts: _Points,
     """max over pts of min(d* now, d* in cand) (N), d* evaluated pointwise; -inf if none."""
     model = cand.model(params)
     # the new limb must reach its contact: |X - C_new| in [|a - b|, a + b]
-    contact = (0.0, cand.left_y) if lift_left else (params.L, cand.right_y)
+    contact = (0.0, cand.y_left) if lift_left else (params.L, cand.y_right)
     dist = np.hypot(pts.body[:, 0] - contact[0], pts.body[:, 1] - contact[1])
     near = (dist <= params.a + params.b) & (dist >= abs(params.a - params.b))
     if not near.any():

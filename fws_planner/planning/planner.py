@@ -54,6 +54,7 @@ from fws_planner.core.robot import FEASIBLE
 from fws_planner.core.tree import wrap_into
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning import graph as fwgraph
+from fws_planner.planning.waypoint import Waypoint, json_number
 
 #: Default joint-space distance between consecutive waypoints (rad).
 DEFAULT_SPACING = 0.05
@@ -64,36 +65,6 @@ _RASTER_LIMIT = 1 << 18
 
 
 # --------------------------------------------------------------------------- results
-@dataclass(frozen=True)
-class Waypoint:
-    """One joint-space waypoint and what the robot does there.
-
-    Attributes
-    ----------
-    q: configuration (rad), unwrapped along the path.
-    body: body position in ``world`` (m).
-    torques: joint torques (N m) at the margin-maximising squeeze (empty if the model has
-        no contact report).
-    friction_ratio: tangential / normal force at the (left, right) contact (-).
-    d_star: margin d* (N).
-    """
-
-    q: tuple[float, ...]
-    body: tuple[float, float]
-    torques: tuple[float, ...]
-    friction_ratio: tuple[float, ...]
-    d_star: float
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "q": [float(v) for v in self.q],
-            "body": [float(v) for v in self.body],
-            "torques": [_num(v) for v in self.torques],
-            "friction_ratio": [_num(v) for v in self.friction_ratio],
-            "d_star": _num(self.d_star),
-        }
-
-
 @dataclass(frozen=True)
 class PlannedPath:
     """A path in one FW.
@@ -131,17 +102,12 @@ class PlannedPath:
         return {
             "waypoints": [w.to_dict() for w in self.waypoints],
             "length_body": float(self.length_body),
-            "min_d_star": _num(self.min_d_star),
+            "min_d_star": json_number(self.min_d_star),
             "weight": self.weight,
             "goal_q": [float(v) for v in self.goal_q],
             "goal_adjusted": bool(self.goal_adjusted),
             "stats": dict(self.stats),
         }
-
-
-def _num(v: float) -> float | None:
-    v = float(v)
-    return v if math.isfinite(v) else None
 
 
 # --------------------------------------------------------------------------- point location

@@ -42,11 +42,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from fws_planner.core import kinematics as kin
 from fws_planner.core.angles import wrap_angle
+from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import InputError
 
@@ -72,20 +74,42 @@ class Contact:
     force: tuple[float, float, float] | None = None
 
 
+#: Names of the climber's three identical limbs: the one set of limb names of the package
+#: (the node's ``limbs`` parameter defaults to it; joints are ``<limb>_knee`` etc.).
+LIMBS = ("limb1", "limb2", "limb3")
+
+
 @dataclass(frozen=True)
 class Stance:
-    """The active pair: ``left`` limb on the wall x = 0 at height ``y_left``, ``right`` limb
-    on the wall x = L at ``y_right`` (m, in ``world``)."""
+    """The active pair: which limb touches which wall where.
+
+    Attributes
+    ----------
+    left, right : str
+        The limb on the wall x = 0 and the limb on the wall x = L (see :data:`LIMBS`).
+    y_left, y_right : float
+        Contact heights in ``world`` (m).
+    pose : int
+        P of the right limb (1 elbow-down, 2 elbow-up).
+
+    Examples
+    --------
+    >>> s = Stance("limb3", "limb2", 0.8, 0.4)
+    >>> s.h, s.chart, s.to_dict()["left"]
+    (-0.4, 'stance/limb3-limb2', {'limb': 'limb3', 'y': 0.8})
+    """
 
     left: str
     right: str
     y_left: float
     y_right: float
+    pose: int = 1
 
     @property
     def h(self) -> float:
-        """Height of the right contact above the left one (m)."""
-        return self.y_right - self.y_left
+        """Height of the right contact above the left one (m), rounded to 1 nm so that
+        stances at other heights share one FW key (translation invariance)."""
+        return round(self.y_right - self.y_left, 9)
 
     @property
     def chart(self) -> str:
@@ -100,6 +124,18 @@ class Stance:
     def params_for(self, base: ClimberParams) -> ClimberParams:
         """The robot parameters of this stance: ``base`` with h = y_right - y_left."""
         return replace(base, h=self.h)
+
+    def model(self, base: ClimberParams) -> PlanarClimber:
+        """The two-limb model of this stance in its own frame (left contact at the origin)."""
+        return PlanarClimber(self.params_for(base), pose=self.pose)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: ``{"left": {"limb", "y"}, "right": {"limb", "y"}, "pose"}`` (m)."""
+        return {
+            "left": {"limb": self.left, "y": float(self.y_left)},
+            "right": {"limb": self.right, "y": float(self.y_right)},
+            "pose": int(self.pose),
+        }
 
     def to_stance_frame(self, body_world: Sequence[float]) -> np.ndarray:
         """A body position in ``world`` (m) in this stance's shifted frame."""

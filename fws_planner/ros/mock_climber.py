@@ -32,8 +32,8 @@ from sensor_msgs.msg import JointState, MultiDOFJointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
+from fws_planner.core.angles import wrap_angle
 from fws_planner.core.climber import PlanarClimber
-from fws_planner.core.kinematics import wrap_angle
 from fws_planner.exceptions import FwsError, InputError, ParameterError
 from fws_planner.planning.chart_path import TrajectorySegment
 from fws_planner.planning.stance import (

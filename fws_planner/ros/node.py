@@ -58,6 +58,7 @@ from std_msgs.msg import Header, String
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from fws_planner.core.angles import wrap_angle, wrapped_difference
 from fws_planner.core.bodyspace import FREE, OBSTACLE, UNRESOLVED, body_map
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams, config_dir
@@ -67,7 +68,6 @@ from fws_planner.planning import planner
 from fws_planner.planning.cache import FwCache
 from fws_planner.planning.chart_path import (
     ChartPath,
-    Sample,
     Segment,
     TimeLaw,
     assemble,
@@ -1048,10 +1048,9 @@ def _unwrap(qs: np.ndarray) -> np.ndarray:
 def segment_of(stance: Stance, model, waypoints) -> Segment:
     """A chart segment of planner waypoints: q wrapped into the chart, joint angles added."""
     qs = np.array([w.q for w in waypoints], dtype=float)
-    wrapped = (qs + np.pi) % (2 * np.pi) - np.pi
+    wrapped = wrap_angle(qs)
     th = joint_angles(model, wrapped)
-    samples = [Sample(tuple(wrapped[i]), tuple(w.body), tuple(w.torques),
-                      tuple(w.friction_ratio), float(w.d_star), tuple(th[i]))
+    samples = [replace(w, q=tuple(wrapped[i]), joint_angles=tuple(th[i]))
                for i, w in enumerate(waypoints)]
     return Segment(stance.chart, samples, stance.joint_names)
 
@@ -1059,10 +1058,9 @@ def segment_of(stance: Stance, model, waypoints) -> Segment:
 def climb_path(active: Active, start_q, goal: Endpoint, tolerance: float, settings: Settings,
                cache) -> tuple[ChartPath, list[tuple[Stance, PlanarClimber]]]:
     """The plan of a climb from ``start_q`` in the active stance to the body ``goal`` (world):
-    :func:`fws_planner.planning.gait.plan_climb` from the current body position (its limbs renamed:
-    its first left limb is the current left limb, its first right limb the current right
-    limb, its third limb the first other limb of ``settings.limbs``; its heights shifted
-    by the current left contact's), then a last leg to the goal in the final stance."""
+    :func:`~fws_planner.planning.gait.plan_climb` from the current body position with the
+    current pair and the first other limb of ``settings.limbs`` (its heights shifted by the
+    current left contact's), then a last leg to the goal in the final stance."""
     from fws_planner.planning import gait
 
     st, model = active.stance, active.model
@@ -1078,17 +1076,16 @@ def climb_path(active: Active, start_q, goal: Endpoint, tolerance: float, settin
     others = [n for n in settings.limbs if n not in (st.left, st.right)]
     if not others:
         raise InputError(f"a climb needs a third limb; limbs are {list(settings.limbs)}")
-    names = dict(zip(gait.LIMBS, (st.left, st.right, others[0])))
     g = gait.plan_climb(
         active.job.params(), climb, depth=settings.climb_depth or settings.depth,
         spacing=settings.spacing, foothold_spacing=settings.climb_foothold_spacing,
         cache=cache, start_body=(float(body0[0]), float(body0[1] - st.y_left)),
         weight=settings.weight, alpha=settings.alpha, pose=model.pose,
-        resolution=settings.climb_resolution, min_margin=settings.climb_min_margin)
+        resolution=settings.climb_resolution, min_margin=settings.climb_min_margin,
+        limbs=(st.left, st.right, others[0]))
     segments, parts = [], []
     for k, (seg, gst) in enumerate(zip(g.segments, g.stances)):
-        stance = Stance(names[gst.left_limb], names[gst.right_limb], gst.left_y + st.y_left,
-                        gst.right_y + st.y_left)
+        stance = Stance(gst.left, gst.right, gst.y_left + st.y_left, gst.y_right + st.y_left)
         fw = g.fws[seg.stance]
         waypoints = list(seg.path.waypoints)
         shifted = [replace(w, body=(w.body[0], w.body[1] + st.y_left)) for w in waypoints]
@@ -1110,7 +1107,7 @@ def climb_path(active: Active, start_q, goal: Endpoint, tolerance: float, settin
 
 
 def _angle_gap(a, b) -> float:
-    d = (np.asarray(a, float) - np.asarray(b, float) + np.pi) % (2 * np.pi) - np.pi
+    d = wrapped_difference(a, b)
     return float(np.max(np.abs(d)))
 
 

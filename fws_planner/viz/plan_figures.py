@@ -191,7 +191,7 @@ def _stance_mask(fw, stance, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     from fws_planner.core.robot import FEASIBLE
     from fws_planner.planning.planner import _cells
 
-    local = np.stack([X.ravel(), Y.ravel() - stance.left_y], axis=-1)
+    local = np.stack([X.ravel(), Y.ravel() - stance.y_left], axis=-1)
     cells = _cells(fw)
     mask = np.zeros(local.shape[0], dtype=bool)
     for elbow in ("down", "up"):
@@ -209,7 +209,7 @@ def save_gait_figure(params, gait, png: str | Path, resolution: float = 0.01) ->
     png = Path(png)
     png.parent.mkdir(parents=True, exist_ok=True)
     bodies = np.vstack([seg.path.bodies for seg in gait.segments])
-    ys = [s.left_y for s in gait.stances] + [s.right_y for s in gait.stances]
+    ys = [s.y_left for s in gait.stances] + [s.y_right for s in gait.stances]
     y_lo = min(min(ys), float(bodies[:, 1].min())) - 0.3
     y_hi = max(max(ys), float(bodies[:, 1].max())) + 0.3
     xs = np.arange(resolution / 2, params.L, resolution)
@@ -245,16 +245,16 @@ def save_gait_figure(params, gait, png: str | Path, resolution: float = 0.01) ->
         ax.annotate(f"{t.from_index}->{t.to_index}", t.body, xytext=(7, -3),
                     textcoords="offset points", fontsize=8)
     for s in gait.stances:
-        for x, y, limb in ((0.0, s.left_y, s.left_limb), (params.L, s.right_y, s.right_limb)):
+        for x, y, limb in ((0.0, s.y_left, s.left), (params.L, s.y_right, s.right)):
             ax.plot(x, y, "o", color="#8c564b", mec="k", ms=7, zorder=6)
             ax.annotate(limb.replace("limb_", ""), (x, y),
                         xytext=(-12 if x == 0 else 6, -3), textcoords="offset points",
                         fontsize=8)
     first, last = gait.segments[0], gait.segments[-1]
     draw_robot(ax, gait.stances[0].model(params), first.path.qs[0],
-               y_offset=gait.stances[0].left_y, color="#333333", label="start")
+               y_offset=gait.stances[0].y_left, color="#333333", label="start")
     draw_robot(ax, gait.stances[-1].model(params), last.path.qs[-1],
-               y_offset=gait.stances[-1].left_y, color="#0b3d91", label="end")
+               y_offset=gait.stances[-1].y_left, color="#0b3d91", label="end")
     ax.set_xlim(-0.12 * params.L, 1.12 * params.L)
     ax.set_ylim(y_lo, y_hi)
     ax.set_aspect("equal")

@@ -21,8 +21,9 @@ from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.exceptions import InputError
-from fws_planner.planning.chart_path import ChartPath, ChartPoint, TrajectorySegment
+from fws_planner.planning.chart_path import ChartPath, TrajectorySegment
 from fws_planner.planning.stance import Contact, JointReading
+from fws_planner.planning.waypoint import Waypoint
 from msg_adapters.contacts import contacts_from_msg, contacts_to_msg
 from msg_adapters.diagnostics import (
     ERROR,
@@ -168,10 +169,10 @@ def test_bad_joint_states_are_refused(names, positions, message):
 # ----------------------------------------------------------------- paths and requests
 def two_chart_path() -> ChartPath:
     a, b = "stance/limb1-limb2", "stance/limb3-limb2"
-    return ChartPath((ChartPoint(a, (0.1, 1.2), 0.0, (0.15, 0.1)),
-                      ChartPoint(a, (0.2, 1.1), 0.4, (0.16, 0.1)),
-                      ChartPoint(b, (-0.5, 2.0), 1.4, (0.16, 0.1)),
-                      ChartPoint(b, (-0.4, 2.1), 1.9, (0.17, 0.12))))
+    return ChartPath((Waypoint((0.1, 1.2), (0.15, 0.1), chart=a, t=0.0),
+                      Waypoint((0.2, 1.1), (0.16, 0.1), chart=a, t=0.4),
+                      Waypoint((-0.5, 2.0), (0.16, 0.1), chart=b, t=1.4),
+                      Waypoint((-0.4, 2.1), (0.17, 0.12), chart=b, t=1.9)))
 
 
 def test_chart_paths_round_trip_with_a_transfer():

@@ -10,8 +10,9 @@ from fws_planner.core import margin
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning.cache import FwCache
-from fws_planner.planning.gait import LIMBS, Stance, plan_climb
+from fws_planner.planning.gait import plan_climb
 from fws_planner.planning.planner import verify_path
+from fws_planner.planning.stance import LIMBS, Stance
 
 CLIMB = 2.0
 
@@ -32,7 +33,7 @@ def gait(params, cache):
 
 
 def _world(stance, model, q):
-    return model.body_position(np.asarray(q)) + np.array([0.0, stance.left_y])
+    return model.body_position(np.asarray(q)) + np.array([0.0, stance.y_left])
 
 
 def test_climb_reaches_the_requested_height(gait):
@@ -66,8 +67,8 @@ def test_every_transfer_is_feasible_in_both_stances(gait, params):
 def test_limbs_placed_ahead_and_lifted_consistently(gait):
     for t in gait.transfers:
         a, b = gait.stances[t.from_index], gait.stances[t.to_index]
-        before = {a.left_limb: a.left_y, a.right_limb: a.right_y}
-        after = {b.left_limb: b.left_y, b.right_limb: b.right_y}
+        before = {a.left: a.y_left, a.right: a.y_right}
+        after = {b.left: b.y_left, b.right: b.y_right}
         assert t.placed not in before and t.placed in after
         assert t.lifted in before and t.lifted not in after
         kept = (set(before) & set(after)).pop()
@@ -75,7 +76,7 @@ def test_limbs_placed_ahead_and_lifted_consistently(gait):
         assert after[t.placed] > before[t.lifted]  # placed ahead of the lifted one
         assert before[t.lifted] == min(before.values())  # the lower contact is lifted
     for s in gait.stances:
-        assert s.left_limb != s.right_limb and {s.left_limb, s.right_limb} <= set(LIMBS)
+        assert s.left != s.right and {s.left, s.right} <= set(LIMBS)
 
 
 def test_every_segment_is_feasible_in_its_stance(gait, params):
@@ -91,8 +92,8 @@ def test_every_segment_is_feasible_in_its_stance(gait, params):
 def test_fws_are_reused_by_translation(gait, params, cache):
     heights = {(s.h, s.pose) for s in gait.stances}
     assert gait.stats["distinct_fws"] == len(heights) < len(gait.stances)
-    assert Stance("limb_a", 0.0, "limb_b", 0.4).model(params).key() == \
-        Stance("limb_b", 1.7, "limb_c", 2.1).model(params).key()
+    assert Stance("limb1", "limb2", 0.0, 0.4).model(params).key() == \
+        Stance("limb2", "limb3", 1.7, 2.1).model(params).key()
     again = plan_climb(params, CLIMB, depth=7, cache=cache)
     assert again.stats["fw_builds"] == 0
     assert again.to_dict() == gait.to_dict()
@@ -103,7 +104,7 @@ def test_json_document_has_the_contract_keys(gait):
     assert set(doc) == {"stances", "segments", "transfers", "climbed"}
     s = doc["stances"][0]
     assert set(s) == {"left", "right", "pose"} and set(s["left"]) == {"limb", "y"}
-    assert s["left"] == {"limb": "limb_a", "y": 0.0} and s["pose"] in (1, 2)
+    assert s["left"] == {"limb": "limb1", "y": 0.0} and s["pose"] in (1, 2)
     seg = doc["segments"][1]
     assert set(seg) == {"stance", "waypoints"} and seg["stance"] == 1
     assert set(seg["waypoints"][0]) == {"q", "body", "torques", "friction_ratio", "d_star"}
@@ -139,8 +140,8 @@ def test_cli_gait_writes_the_contract_json_and_figure_15(tmp_path):
     doc = json.loads(out.read_text())
     assert {"stances", "segments", "transfers", "climbed"} <= set(doc)
     assert doc["climbed"] >= 0.8 and doc["params"]["h"] == 0.4
-    assert doc["stances"][0]["left"] == {"limb": "limb_a", "y": 0.0}
-    assert doc["stances"][0]["right"] == {"limb": "limb_b", "y": 0.4}
+    assert doc["stances"][0]["left"] == {"limb": "limb1", "y": 0.0}
+    assert doc["stances"][0]["right"] == {"limb": "limb2", "y": 0.4}
     for t in doc["transfers"]:
         assert set(t) == {"from", "to", "body", "q_from", "q_to", "placed", "lifted"}
     assert [s["stance"] for s in doc["segments"]] == list(range(len(doc["stances"])))

@@ -15,7 +15,6 @@ from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import InputError
 from fws_planner.planning.chart_path import (
-    Sample,
     Segment,
     TimeLaw,
     assemble,
@@ -37,6 +36,7 @@ from fws_planner.planning.stance import (
     reading_of,
     stance_after_transfer,
 )
+from fws_planner.planning.waypoint import Waypoint
 
 LIMBS = ("limb1", "limb2", "limb3")
 T1 = ClimberParams.from_name("table1")
@@ -236,8 +236,8 @@ def test_chain_points_are_the_model_points_in_world():
 # ----------------------------------------------------------------- chart paths
 def test_time_law_is_strictly_increasing_and_bounded_by_the_speeds():
     law = TimeLaw(body_speed=0.1, joint_speed=1.0, transfer_duration=0.5, min_step=0.01)
-    s = [Sample((0.0, 1.0), (0.1, 0.0)), Sample((0.0, 1.0), (0.1, 0.0)),  # a standstill
-         Sample((3.1, 1.0), (0.1, 0.0)), Sample((-3.1, 1.0), (0.1, 0.2))]  # across the seam
+    s = [Waypoint((0.0, 1.0), (0.1, 0.0)), Waypoint((0.0, 1.0), (0.1, 0.0)),  # a standstill
+         Waypoint((3.1, 1.0), (0.1, 0.0)), Waypoint((-3.1, 1.0), (0.1, 0.2))]  # across the seam
     p = assemble([Segment("stance/limb1-limb2", s)], law)
     t = [pt.t for pt in p.points]
     assert np.all(np.diff(t) > 0)
@@ -250,14 +250,15 @@ def test_time_law_is_strictly_increasing_and_bounded_by_the_speeds():
 
 def test_a_transfer_is_two_consecutive_points_in_different_charts():
     law = TimeLaw(transfer_duration=0.7)
-    a = Segment("stance/limb1-limb2", [Sample((0.0, 1.0), (0.1, 0.0), (1, 2, 3), (0.1, 0.2), 5.0,
-                                              (0.1, 0.2, 0.3)),
-                                       Sample((0.1, 1.1), (0.12, 0.0), (1, 2, 3), (0.1, 0.2), 4.0,
-                                              (0.2, 0.2, 0.3))], ("a", "b", "c"))
-    b = Segment("stance/limb3-limb2", [Sample((0.5, -2.0), (0.12, 0.0), (3, 2, 1), (0.2, 0.1), 6.0,
-                                              (0.4, 0.5, 0.6)),
-                                       Sample((0.6, -2.1), (0.13, 0.01), (3, 2, 1), (0.2, 0.1),
-                                              7.0, (0.5, 0.5, 0.6))], ("d", "e", "c"))
+    W = Waypoint
+    a = Segment("stance/limb1-limb2", [W((0.0, 1.0), (0.1, 0.0), (1, 2, 3), (0.1, 0.2), 5.0,
+                                         (0.1, 0.2, 0.3)),
+                                       W((0.1, 1.1), (0.12, 0.0), (1, 2, 3), (0.1, 0.2), 4.0,
+                                         (0.2, 0.2, 0.3))], ("a", "b", "c"))
+    b = Segment("stance/limb3-limb2", [W((0.5, -2.0), (0.12, 0.0), (3, 2, 1), (0.2, 0.1), 6.0,
+                                         (0.4, 0.5, 0.6)),
+                                       W((0.6, -2.1), (0.13, 0.01), (3, 2, 1), (0.2, 0.1),
+                                         7.0, (0.5, 0.5, 0.6))], ("d", "e", "c"))
     p = assemble([a, b], law)
     assert p.transfers() == [1] and p.segments() == [(0, 1), (2, 3)]
     assert p.charts == ["stance/limb1-limb2", "stance/limb3-limb2"]
