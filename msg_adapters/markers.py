@@ -1,7 +1,7 @@
 """``~/markers``: visualization_msgs/MarkerArray <-> MarkerScene (all in ``world``).
 
 Namespaces: ``cells`` (one CUBE_LIST per body-space category, id = category, colours of
-:data:`fws_planner.viz.maps.COLOURS`), ``path`` (LINE_STRIP of the body path),
+:data:`fws_planner.viz.palette.CATEGORY_COLOURS`), ``path`` (LINE_STRIP of the body path),
 ``transfers`` (SPHERE_LIST of the transfer points), ``robot`` (LINE_STRIP C_L, J1, X2,
 J3, C_R). A new FW's scene starts with a DELETEALL, so it replaces the old one.
 
@@ -25,6 +25,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fws_planner.planning.stance import WORLD
+from fws_planner.viz import palette
 
 EMPTY = np.zeros((0, 2))
 
@@ -41,11 +42,9 @@ class MarkerScene:
     robot: np.ndarray = field(default_factory=lambda: EMPTY)
 
 
-def _colour(hex_or_name: str, alpha: float = 1.0) -> ColorRGBA:
-    from matplotlib.colors import to_rgba  # imported on first use: the node starts faster
-
-    r, g, b, _ = to_rgba(hex_or_name)
-    return ColorRGBA(r=float(r), g=float(g), b=float(b), a=float(alpha))
+def _colour(hex_colour: str, alpha: float = 1.0) -> ColorRGBA:
+    r, g, b, a = palette.rgba(hex_colour, alpha)
+    return ColorRGBA(r=r, g=g, b=b, a=a)
 
 
 def _points(xy: np.ndarray) -> list[Point]:
@@ -77,19 +76,18 @@ def markers_to_msg(scene: MarkerScene, header: Header | None = None,
         wipe.action = Marker.DELETEALL
         out.markers.append(wipe)
     if scene.cells:
-        from fws_planner.viz.maps import COLOURS
     for cat, xy in sorted(scene.cells.items()):
         out.markers.append(_marker(header, "cells", cat, Marker.CUBE_LIST, scene.cell_size,
-                                   _colour(COLOURS[cat], 0.6), xy))
+                                   _colour(palette.CATEGORY_COLOURS[cat], 0.6), xy))
     if len(scene.path):
         out.markers.append(_marker(header, "path", 0, Marker.LINE_STRIP, 0.004,
-                                   _colour("#1f77b4"), scene.path))
+                                   _colour(palette.BODY_PATH), scene.path))
     if len(scene.transfers):
         out.markers.append(_marker(header, "transfers", 0, Marker.SPHERE_LIST, 0.015,
-                                   _colour("#9467bd"), scene.transfers))
+                                   _colour(palette.TRANSFER), scene.transfers))
     if len(scene.robot):
         out.markers.append(_marker(header, "robot", 0, Marker.LINE_STRIP, 0.006,
-                                   _colour("black"), scene.robot))
+                                   _colour(palette.ROBOT), scene.robot))
     return out
 
 

@@ -39,6 +39,7 @@ from fws_planner.core.params import ClimberParams
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.design import measures as design
 from fws_planner.design.measures import CHART_MEASURES
+from fws_planner.viz import palette
 from fws_planner.viz.maps import legend_handles, plot_body_space
 
 #: Values of Figure 9 (the source paper): i_nd at a_nd = b_nd = 0.5, h = 0.
@@ -65,7 +66,7 @@ def label_obstacles(ax, fw, elbow: str = "down", resolution: float | None = None
     for r in regions:
         ax.annotate(r.binding.replace("_", " "), xy=r.anchor, ha="center", va="center",
                     fontsize=7, color="k",
-                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "#d62728",
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": palette.LIMIT,
                           "alpha": 0.85, "lw": 0.6})
     return regions
 
@@ -158,7 +159,7 @@ def plot_design_chart(doc: Mapping[str, Any], path: str | Path,
     note = ""
     ex, ey = _edges(xs), _edges(ys)
     if min(ex) <= mx <= max(ex) and min(ey) <= my <= max(ey):
-        ax.plot([mx], [my], marker="*", ms=22, mfc="none", mec="#ff7f0e", mew=1.8,
+        ax.plot([mx], [my], marker="*", ms=22, mfc="none", mec=palette.REFERENCE, mew=1.8,
                 ls="none", label=f"{name} ({kx} = {mx:.3g}, {ky} = {my:.3g})")
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=False)
     else:
@@ -186,7 +187,7 @@ def plot_measure_line(doc: Mapping[str, Any], path: str | Path,
         x, y = zip(*pts)
         ax.plot(x, y, "-o", ms=4)
     ref = design.value_of(ClimberParams.from_name("table1"), key)
-    ax.axvline(ref, color="#ff7f0e", ls="--", label=f"table1 ({key} = {ref:.3g})")
+    ax.axvline(ref, color=palette.REFERENCE, ls="--", label=f"table1 ({key} = {ref:.3g})")
     ax.legend(fontsize=8)
     ax.set_xlabel(key)
     ax.set_ylabel(CHART_MEASURES.get(measure, measure))

@@ -30,8 +30,9 @@ from matplotlib.patches import Patch
 
 from fws_planner.core.bodyspace import CATEGORY_NAMES, FREE, body_map, leaf_categories
 from fws_planner.core.robot import FEASIBLE
+from fws_planner.viz import palette
 
-COLOURS = ("#4d4d4d", "#d62728", "#a1d99b", "#fdd49e")
+COLOURS = palette.CATEGORY_COLOURS
 CMAP = ListedColormap(COLOURS)
 
 
@@ -75,7 +76,7 @@ def draw_robot(ax, model, q: np.ndarray, x_offset: float = 0.0, y_offset: float 
 
 def draw_walls(ax, model, y_lo: float, y_hi: float, x_offset: float = 0.0) -> None:
     for x in (0.0, model.params.L):
-        ax.plot([x + x_offset] * 2, [y_lo, y_hi], color="#8c564b", lw=3, solid_capstyle="butt")
+        ax.plot([x + x_offset] * 2, [y_lo, y_hi], color=palette.FOOTHOLD, lw=3, solid_capstyle="butt")
 
 
 def best_configuration(fw) -> np.ndarray | None:

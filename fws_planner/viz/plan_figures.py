@@ -36,6 +36,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from fws_planner.planning.gait import left_elbow_up
+from fws_planner.viz import palette
 from fws_planner.viz.maps import (
     draw_robot,
     draw_walls,
@@ -45,9 +46,9 @@ from fws_planner.viz.maps import (
 )
 
 #: Colours of the three torques / two contacts.
-JOINT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c")
-CONTACT_COLOURS = ("#9467bd", "#8c564b")
-PATH_COLOURS = {"distance": "#0b3d91", "margin": "#c2185b"}
+JOINT_COLOURS = palette.JOINT_COLOURS
+CONTACT_COLOURS = palette.CONTACT_COLOURS
+PATH_COLOURS = palette.PATH_COLOURS
 
 #: The demo's start A and goal B (body, m), either side of the obstacle by the right wall.
 DEMO_A = (0.62, 0.60)
@@ -86,7 +87,7 @@ def save_path_figure(fw, path, png: str | Path, title: str | None = None,
         plot_body_space(fw, ax, elbow=sheet, robot_q=path.qs[0] if sheet == "down" else None,
                         title=f"body space, left elbow {sheet} (solid: path on this sheet)")
         for name, other in (others or {}).items():
-            ax.plot(other.bodies[:, 0], other.bodies[:, 1], "-", color="#444444", lw=0.9,
+            ax.plot(other.bodies[:, 0], other.bodies[:, 1], "-", color=palette.OTHER_PATH, lw=0.9,
                     alpha=0.7, label=f"{name} ({other.length_body:.2f} m)")
         _draw_body_path(ax, fw, path, colour,
                         f"{path.weight} path, {path.length_body:.2f} m, min d*/W "
@@ -96,7 +97,7 @@ def save_path_figure(fw, path, png: str | Path, title: str | None = None,
     ax_j = axes[2]
     plot_joint_space(fw, ax_j, title="joint space")
     for other in (others or {}).values():
-        ax_j.plot(other.qs[:, 0], other.qs[:, 1], "-", color="#444444", lw=0.9, alpha=0.7)
+        ax_j.plot(other.qs[:, 0], other.qs[:, 1], "-", color=palette.OTHER_PATH, lw=0.9, alpha=0.7)
     ax_j.plot(path.qs[:, 0], path.qs[:, 1], "-", color=colour, lw=2.2)
     ax_j.plot(*path.qs[0], "o", color="w", mec="k", ms=9)
     ax_j.plot(*path.qs[-1], "s", color="w", mec="k", ms=9)
@@ -136,7 +137,7 @@ def _profiles(axes, fw, path) -> None:
     ax_f.set_title("tangential / normal contact force (dashed: friction coefficient)",
                    fontsize=10)
     ax_d.plot(s, d, color="k", lw=1.8)
-    ax_d.axhline(0.0, color="#d62728", lw=1.0)
+    ax_d.axhline(0.0, color=palette.LIMIT, lw=1.0)
     ax_d.set_ylabel("d*/W")
     ax_d.set_xlabel("body travel along the path (m)")
     ax_d.set_ylim(bottom=min(0.0, float(np.min(d))) - 0.02)
@@ -241,12 +242,12 @@ def save_gait_figure(params, gait, png: str | Path, resolution: float = 0.01) ->
         b = seg.path.bodies
         ax.plot(b[:, 0], b[:, 1], "-", color="k", lw=1.8)
     for t in gait.transfers:
-        ax.plot(*t.body, "*", color="#ffd700", mec="k", ms=14, zorder=5)
+        ax.plot(*t.body, "*", color=palette.TRANSFER_STAR, mec="k", ms=14, zorder=5)
         ax.annotate(f"{t.from_index}->{t.to_index}", t.body, xytext=(7, -3),
                     textcoords="offset points", fontsize=8)
     for s in gait.stances:
         for x, y, limb in ((0.0, s.y_left, s.left), (params.L, s.y_right, s.right)):
-            ax.plot(x, y, "o", color="#8c564b", mec="k", ms=7, zorder=6)
+            ax.plot(x, y, "o", color=palette.FOOTHOLD, mec="k", ms=7, zorder=6)
             ax.annotate(limb.replace("limb_", ""), (x, y),
                         xytext=(-12 if x == 0 else 6, -3), textcoords="offset points",
                         fontsize=8)
@@ -264,10 +265,10 @@ def save_gait_figure(params, gait, png: str | Path, resolution: float = 0.01) ->
     handles = [
         Patch(facecolor="#bbbbbb", alpha=0.5, label="feasible, one stance each"),
         Patch(facecolor="#404040", alpha=0.6, label="transfer region"),
-        Line2D([], [], marker="*", color="#ffd700", mec="k", ls="", ms=12,
+        Line2D([], [], marker="*", color=palette.TRANSFER_STAR, mec="k", ls="", ms=12,
                label="transfer point"),
         Line2D([], [], color="k", lw=1.8, label="body path"),
-        Line2D([], [], marker="o", color="#8c564b", mec="k", ls="", label="foothold"),
+        Line2D([], [], marker="o", color=palette.FOOTHOLD, mec="k", ls="", label="foothold"),
     ]
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2,
               fontsize=8, frameon=False)
