@@ -75,7 +75,6 @@ def markers_to_msg(scene: MarkerScene, header: Header | None = None,
         wipe.header = header
         wipe.action = Marker.DELETEALL
         out.markers.append(wipe)
-    if scene.cells:
     for cat, xy in sorted(scene.cells.items()):
         out.markers.append(_marker(header, "cells", cat, Marker.CUBE_LIST, scene.cell_size,
                                    _colour(palette.CATEGORY_COLOURS[cat], 0.6), xy))

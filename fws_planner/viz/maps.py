@@ -76,7 +76,8 @@ def draw_robot(ax, model, q: np.ndarray, x_offset: float = 0.0, y_offset: float 
 
 def draw_walls(ax, model, y_lo: float, y_hi: float, x_offset: float = 0.0) -> None:
     for x in (0.0, model.params.L):
-        ax.plot([x + x_offset] * 2, [y_lo, y_hi], color=palette.FOOTHOLD, lw=3, solid_capstyle="butt")
+        ax.plot([x + x_offset] * 2, [y_lo, y_hi], color=palette.FOOTHOLD, lw=3,
+                solid_capstyle="butt")
 
 
 def best_configuration(fw) -> np.ndarray | None:

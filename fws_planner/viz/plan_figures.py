@@ -17,7 +17,7 @@ Example (not run as a doctest: drawing takes a second or two)::
     save_plan_figure(fw, path, "plan.png")
 
 >>> sorted(PATH_COLOURS)
-['distance', 'margin']
+['bottleneck', 'distance', 'margin']
 """
 
 from __future__ import annotations
