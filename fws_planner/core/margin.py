@@ -31,7 +31,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import clarabel
 import numpy as np
 import scipy.optimize
 import scipy.sparse
@@ -91,7 +90,13 @@ def _lp_data(g: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def d_star_clarabel(g: np.ndarray, r: np.ndarray) -> float:
-    """d* by the Chebyshev-centre LP with clarabel; g (K, k), r (K,). -inf if infeasible."""
+    """d* by the Chebyshev-centre LP with clarabel; g (K, k), r (K,). -inf if infeasible.
+
+    The reference route (one solve a configuration): clarabel is imported here, so that
+    building an FW or running the node never loads it (it has no rosdep key).
+    """
+    import clarabel
+
     M, b = _lp_data(g, r)
     nv = M.shape[1]
     P = scipy.sparse.csc_matrix((nv, nv))
