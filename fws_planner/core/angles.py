@@ -15,6 +15,8 @@ Examples
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 
@@ -61,3 +63,50 @@ def wrapped_difference(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     0.1
     """
     return wrap_angle(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
+
+
+def wrap_into(model: Any, q: ArrayLike) -> np.ndarray:
+    """Configurations ``q`` (..., n) with their periodic axes wrapped into the model's box
+    [lower, upper) (rad); other axes unchanged.
+
+    Parameters
+    ----------
+    model : RobotModel
+        Supplies ``lower``, ``upper`` (rad) and ``periodic`` per axis.
+    q : array_like
+        Configurations, last axis of size n.
+
+    Returns
+    -------
+    numpy.ndarray
+        A wrapped copy of ``q``.
+    """
+    q = np.array(q, dtype=float, copy=True)
+    span = model.upper - model.lower
+    for j, per in enumerate(model.periodic):
+        if per:
+            q[..., j] = model.lower[j] + np.mod(q[..., j] - model.lower[j], span[j])
+    return q
+
+
+def nearest_image(model: Any, q: ArrayLike, ref: ArrayLike) -> np.ndarray:
+    """The copy of ``q`` (shifted by whole periods on periodic axes) nearest to ``ref``.
+
+    Parameters
+    ----------
+    model : RobotModel
+        Supplies ``lower``, ``upper`` (rad) and ``periodic`` per axis.
+    q, ref : array_like
+        Configurations (..., n), broadcast together.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``ref + d`` with d = q - ref reduced to (-period/2, period/2] on periodic axes.
+    """
+    q, ref = np.asarray(q, dtype=float), np.asarray(ref, dtype=float)
+    span = model.upper - model.lower
+    d = q - ref
+    per = np.asarray(model.periodic, dtype=bool)
+    d = np.where(per, d - span * np.round(d / span), d)
+    return ref + d

@@ -33,6 +33,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from fws_planner.core import celltests, margin
+from fws_planner.core.angles import wrap_into
 from fws_planner.core.progress import progress_bar
 from fws_planner.core.robot import (
     BIND_JOINT,
@@ -231,16 +232,6 @@ def binding_name(model, code: int) -> str | None:
     if code < 0:
         return None
     return model.row_names[code]
-
-
-def wrap_into(model, q: np.ndarray) -> np.ndarray:
-    """Wrap the periodic axes of q into [lower, upper)."""
-    q = np.array(q, dtype=float, copy=True)
-    span = model.upper - model.lower
-    for j, per in enumerate(model.periodic):
-        if per:
-            q[..., j] = model.lower[j] + np.mod(q[..., j] - model.lower[j], span[j])
-    return q
 
 
 def _build_locator(fw: ForceWorkspace) -> dict:

@@ -58,12 +58,12 @@ from fws_planner.core.progress import progress_bar
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning.cache import FwCache
+from fws_planner.planning.cells import planner_cells
 from fws_planner.planning.graph import components
 from fws_planner.planning.planner import (
     DEFAULT_SPACING,
     PlannedPath,
-    _attach,
-    _cells,
+    attach,
     plan,
 )
 from fws_planner.planning.stance import LIMBS, Stance
@@ -194,7 +194,7 @@ def _in_fw(fw, pts_world: np.ndarray, y_off: float, elbows=("down", "up"),
     """Points of ``pts_world`` that are in a feasible leaf of ``fw`` (stance frame at
     height y_off), one row per (point, elbow) that qualifies."""
     model = fw.model
-    cells = _cells(fw)
+    cells = planner_cells(fw)
     comp = components(fw) if component is not None else None
     local = pts_world - np.array([0.0, y_off])
     bodies, qs, leaves, ups = [], [], [], []
@@ -278,7 +278,7 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
     fw = fw_of(stance)
     q = _start_configuration(fw, start_body)
     comp = int(components(fw)[fw.locate(q)]) if fw.label_at(q[None])[0] == FEASIBLE else \
-        int(components(fw)[_attach(fw, _cells(fw), q, components(fw))[0]])
+        int(components(fw)[attach(fw, planner_cells(fw), q, components(fw))[0]])
     y_start = float(fw.model.body_position(q)[1]) + stance.y_left
     target = y_start + float(climb)
 
@@ -342,7 +342,7 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
             placed, lifted, option.d_from, option.d_to))
         regions.append(option.region)
         stance, fw, q = new, option.fw, np.array(option.q_to, dtype=float)
-        comp = int(components(fw)[_cells(fw).leaf(fw, q[None])[0]])
+        comp = int(components(fw)[planner_cells(fw).leaf(fw, q[None])[0]])
         stances.append(stance)
         fws.append(fw)
         if bar is not None:
@@ -391,7 +391,7 @@ def _start_configuration(fw, start_body) -> np.ndarray:
         except InputError as exc:
             errors.append(str(exc))
             continue
-        if _attach(fw, _cells(fw), q, components(fw)) is not None:
+        if attach(fw, planner_cells(fw), q, components(fw)) is not None:
             return q
     if errors:
         raise InputError(f"start body position: {errors[0]}")
@@ -521,7 +521,7 @@ def _transfer_option(cand: Stance, fw_new, lift_left: bool, pts: _Points, fw, W:
     """The transfer region (points of pts in feasible cells of fw_new) and its best point."""
     if not (fw_new.label == FEASIBLE).any():
         return None
-    cells = _cells(fw_new)
+    cells = planner_cells(fw_new)
     model = fw_new.model
     best_q = np.full(pts.q.shape, np.nan)
     best_d = np.full(pts.q.shape[0], -np.inf)

@@ -50,18 +50,24 @@ import networkx as nx
 import numpy as np
 
 from fws_planner.core import margin
-from fws_planner.core.robot import FEASIBLE
-from fws_planner.core.tree import wrap_into
+from fws_planner.core.angles import nearest_image, wrap_into
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning import graph as fwgraph
+from fws_planner.planning.cells import PlannerCells, planner_cells
+from fws_planner.planning.refine import (
+    resample,
+    sample_segments,
+    shortcut,
+    smooth,
+    unwrap,
+)
+from fws_planner.planning.verify import pointwise_margin, verify_path
 from fws_planner.planning.waypoint import Waypoint, json_number
 
 #: Default joint-space distance between consecutive waypoints (rad).
 DEFAULT_SPACING = 0.05
 #: Weights accepted by :func:`plan`.
 WEIGHTS = ("distance", "margin")
-#: Dense raster for point location when it has at most this many finest cells.
-_RASTER_LIMIT = 1 << 18
 
 
 # --------------------------------------------------------------------------- results
@@ -108,71 +114,6 @@ class PlannedPath:
             "goal_adjusted": bool(self.goal_adjusted),
             "stats": dict(self.stats),
         }
-
-
-# --------------------------------------------------------------------------- point location
-class _Cells:
-    """Per-FW helpers for the planner: fast leaf lookup of points, finest side."""
-
-    def __init__(self, fw) -> None:
-        model = fw.model
-        self.lower = np.asarray(model.lower, dtype=float)
-        self.span = np.asarray(model.upper, dtype=float) - self.lower
-        self.size = 1 << fw.depth
-        self.finest = self.span / self.size
-        self.step = float(np.min(self.finest)) / 4.0
-        self.feasible = fw.label == FEASIBLE
-        scale = float(getattr(model, "force_scale", 1.0))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            self.inv_d = np.where(self.feasible, scale / fw.d_star, np.inf)
-        self.raster = None
-        if self.size ** model.dim <= _RASTER_LIMIT:
-            grid = np.stack(np.meshgrid(*[np.arange(self.size)] * model.dim, indexing="ij"),
-                            axis=-1).reshape(-1, model.dim)
-            self.raster = fwgraph.IntegerLocator(fw)(grid.astype(np.int64))
-        self.scale = scale
-        self.d_star = np.array(fw.d_star, dtype=float)
-        self.centres = np.array(fw.centres, dtype=float)
-
-        self.periodic = np.asarray(model.periodic, dtype=bool)
-        self.nodes = np.nonzero(self.feasible)[0]
-        self._matrices: dict = {}
-
-    def matrix(self, g: nx.Graph, weight: str, alpha: float):
-        """Sparse (compact node index) adjacency of the search graph under ``weight``."""
-        key = (weight, alpha)
-        m = self._matrices.get(key)
-        if m is None:
-            import scipy.sparse
-
-            eu, ev = g.graph["edge_u"], g.graph["edge_v"]
-            w = np.asarray(g.graph["edge_distance"], dtype=float)
-            if weight == "margin":
-                dn = self.d_star / self.scale
-                w = fwgraph.margin_weights(w, dn[eu], dn[ev], alpha)
-            # csgraph drops explicit zeros: a zero-length edge must still be an edge
-            w = np.maximum(w, 1e-15)
-            u, v = np.searchsorted(self.nodes, eu), np.searchsorted(self.nodes, ev)
-            n = self.nodes.size
-            m = scipy.sparse.csr_matrix((w, (u, v)), shape=(n, n))
-            self._matrices[key] = m
-        return m
-
-    def leaf(self, fw, q: np.ndarray) -> np.ndarray:
-        """Leaf row of each point q (m, n) (any angles; periodic axes wrapped)."""
-        if self.raster is None:
-            return fw.locate(q)
-        q = np.where(self.periodic, self.lower + np.mod(q - self.lower, self.span), q)
-        cell = np.floor((q - self.lower) / self.finest).astype(np.int64)
-        cell = np.clip(cell, 0, self.size - 1)
-        key = np.zeros(cell.shape[0], dtype=np.int64)
-        for j in range(cell.shape[1]):
-            key = key * self.size + cell[:, j]
-        return self.raster[key]
-
-
-def _cells(fw) -> _Cells:
-    return fw.derived("planner_cells", _Cells)
 
 
 # --------------------------------------------------------------------------- inputs
@@ -254,174 +195,8 @@ def _refusal(fw, q: np.ndarray, what: str) -> PlanningError:
                          f"there{dtxt}", reason)
 
 
-# --------------------------------------------------------------------------- geometry
-def _nearest_image(model, q: np.ndarray, ref: np.ndarray) -> np.ndarray:
-    """The copy of q (shifted by periods on periodic axes) nearest to ref."""
-    span = model.upper - model.lower
-    d = q - ref
-    per = np.asarray(model.periodic, dtype=bool)
-    d = np.where(per, d - span * np.round(d / span), d)
-    return ref + d
-
-
-def _unwrap(model, pts: np.ndarray) -> np.ndarray:
-    out = np.array(pts, dtype=float, copy=True)
-    for k in range(1, out.shape[0]):
-        out[k] = _nearest_image(model, out[k], out[k - 1])
-    return out
-
-
-def _sample_segments(a: np.ndarray, b: np.ndarray, step: float):
-    """Points along segments a[i] -> b[i] at most ``step`` apart; returns (points, owner)."""
-    length = np.linalg.norm(b - a, axis=-1)
-    counts = np.maximum(1, np.ceil(length / step).astype(np.int64)) + 1
-    owner = np.repeat(np.arange(a.shape[0]), counts)
-    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    t = (np.arange(owner.size) - start[owner]) / (counts[owner] - 1)
-    pts = a[owner] + t[:, None] * (b - a)[owner]
-    return pts, owner, counts
-
-
-def _segment_checks(fw, cells: _Cells, a: np.ndarray, b: np.ndarray, weight: str,
-                    alpha: float) -> tuple[np.ndarray, np.ndarray]:
-    """For segments a[i] -> b[i]: (all samples in feasible leaves, sampled cost)."""
-    pts, owner, _ = _sample_segments(a, b, cells.step)
-    leaf = cells.leaf(fw, pts)
-    ok_pt = (leaf >= 0) & cells.feasible[np.maximum(leaf, 0)]
-    ok = np.ones(a.shape[0], dtype=bool)
-    np.logical_and.at(ok, owner, ok_pt)
-    cost = _sampled_cost(fw, cells, pts, owner, leaf, a.shape[0], weight, alpha)
-    return ok, cost
-
-
-def _sampled_cost(fw, cells, pts, owner, leaf, m, weight, alpha) -> np.ndarray:
-    body = np.asarray(fw.model.body_position(pts), dtype=float)
-    same = owner[1:] == owner[:-1]
-    step = np.linalg.norm(body[1:] - body[:-1], axis=-1)
-    if weight == "margin":
-        inv = cells.inv_d[np.maximum(leaf, 0)]
-        inv = np.where(leaf >= 0, inv, np.inf)
-        with np.errstate(invalid="ignore", over="ignore"):
-            step = step * (0.5 * (inv[1:] + inv[:-1])) ** alpha
-            step = np.where(np.isnan(step), np.inf, step)
-    cost = np.zeros(m)
-    np.add.at(cost, owner[1:][same], step[same])
-    return cost
-
-
-def _polyline_cost(fw, cells, pts, weight, alpha) -> np.ndarray:
-    """Cost of each segment of the polyline pts (k, n): (k-1,)."""
-    _, cost = _segment_checks(fw, cells, pts[:-1], pts[1:], weight, alpha)
-    return cost
-
-
-def _shortcut(fw, cells, pts: np.ndarray, weight: str, alpha: float,
-              window: int = 12) -> np.ndarray:
-    """Greedy string pulling: from each kept vertex jump to the farthest valid vertex."""
-    k = pts.shape[0]
-    if k <= 2:
-        return pts
-    seg_cost = _polyline_cost(fw, cells, pts, weight, alpha)
-    cum = np.concatenate([[0.0], np.cumsum(seg_cost)])
-    keep = [0]
-    i = 0
-    while i < k - 1:
-        best = i + 1
-        lo = i + 2
-        while lo <= k - 1:
-            hi = min(k - 1, lo + window - 1)
-            js = np.arange(lo, hi + 1)
-            ok, cost = _segment_checks(fw, cells, np.repeat(pts[i][None], js.size, 0), pts[js],
-                                       weight, alpha)
-            good = ok & (cost <= (cum[js] - cum[i]) * (1 + 1e-9) + 1e-12)
-            if not good.any():
-                break
-            best = int(js[np.nonzero(good)[0][-1]])
-            if best < hi:
-                break
-            lo = hi + 1
-        keep.append(best)
-        i = best
-    return pts[keep]
-
-
-def _smooth(fw, cells, pts: np.ndarray, weight: str, alpha: float,
-            passes: int = 2) -> np.ndarray:
-    """Chaikin corner cutting, a corner cut only where the cut segment is valid and not
-    costlier than the two pieces it replaces."""
-    for _ in range(passes):
-        k = pts.shape[0]
-        if k <= 2:
-            return pts
-        prev, mid, nxt = pts[:-2], pts[1:-1], pts[2:]
-        r = mid + 0.25 * (prev - mid)
-        q = mid + 0.25 * (nxt - mid)
-        ok, cut_cost = _segment_checks(fw, cells, r, q, weight, alpha)
-        _, c1 = _segment_checks(fw, cells, r, mid, weight, alpha)
-        _, c2 = _segment_checks(fw, cells, mid, q, weight, alpha)
-        cut = ok & (cut_cost <= (c1 + c2) * (1 + 1e-9) + 1e-12)
-        if not cut.any():
-            return pts
-        out = [pts[0]]
-        for c in range(k - 2):
-            if cut[c]:
-                out.extend([r[c], q[c]])
-            else:
-                out.append(mid[c])
-        out.append(pts[-1])
-        pts = np.array(out)
-        # drop exact duplicates (0.25 + 0.25 of a segment never overlap, but be safe)
-        keep = np.concatenate([[True], np.any(np.abs(np.diff(pts, axis=0)) > 1e-12, axis=1)])
-        pts = pts[keep]
-    return pts
-
-
-def _resample(pts: np.ndarray, spacing: float) -> np.ndarray:
-    """Subdivide every segment so consecutive points are at most ``spacing`` apart."""
-    if pts.shape[0] < 2:
-        return pts
-    a, b = pts[:-1], pts[1:]
-    n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=-1) / spacing).astype(np.int64))
-    owner = np.repeat(np.arange(a.shape[0]), n)
-    start = np.concatenate([[0], np.cumsum(n)[:-1]])
-    t = (np.arange(owner.size) - start[owner]) / n[owner]
-    out = a[owner] + t[:, None] * (b - a)[owner]
-    return np.vstack([out, pts[-1:]])
-
-
-# --------------------------------------------------------------------------- verification
-def verify_path(model, qs, samples_per_segment: int = 16) -> float:
-    """Smallest d* (N) at the waypoints ``qs`` (k, n) and on the straight segments between
-    consecutive waypoints (``samples_per_segment`` points each), computed afresh with
-    :func:`fws_planner.core.margin.evaluate`. A sample out of reach or outside a joint range
-    counts as -inf. Feasible path: result > 0.
-
-    >>> from fws_planner.core.analytic import BallModel
-    >>> round(verify_path(BallModel(dim=2), [[-1.0, 0.0], [-1.0, 0.5]]), 6)
-    1.68
-    """
-    qs = np.asarray(qs, dtype=float)
-    if qs.ndim != 2 or qs.shape[0] == 0:
-        raise InputError("verify_path needs a (k, n) array of at least one configuration")
-    s = max(1, int(samples_per_segment))
-    if qs.shape[0] > 1:
-        t = np.arange(s) / s
-        a, b = qs[:-1], qs[1:]
-        pts = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, qs.shape[1])
-        pts = np.vstack([pts, qs[-1:]])
-    else:
-        pts = qs
-    return float(np.min(_pointwise_margin(model, pts)))
-
-
-def _pointwise_margin(model, pts: np.ndarray) -> np.ndarray:
-    d = margin.evaluate(model, pts).d_star
-    ok = (model.reach(pts) > 0) & model.joint_ok(pts) & np.isfinite(d)
-    return np.where(ok, d, -np.inf)
-
-
 # --------------------------------------------------------------------------- attaching
-def _attach(fw, cells: _Cells, q: np.ndarray, comp: np.ndarray, allowed: int | None = None):
+def attach(fw, cells: PlannerCells, q: np.ndarray, comp: np.ndarray, allowed: int | None = None):
     """A feasible leaf that q connects to, and the polyline from q into it.
 
     Returns (leaf, points) where points run from q to a point inside the leaf (just [q] if
@@ -437,22 +212,22 @@ def _attach(fw, cells: _Cells, q: np.ndarray, comp: np.ndarray, allowed: int | N
         return None
     lo, hi = fw.lo[feas], fw.hi[feas]
     centre = 0.5 * (lo + hi)
-    img = _nearest_image(fw.model, q[None], centre)
+    img = nearest_image(fw.model, q[None], centre)
     inset = 0.25 * (hi - lo)
     target = np.clip(img, lo + inset, hi - inset)
     gap = np.linalg.norm(target - img, axis=-1)
     order = np.argsort(gap)[:8]
     order = order[gap[order] <= 8 * float(np.max(cells.finest))]
     for k in order:
-        tgt = _nearest_image(fw.model, target[k], q)
-        pts, _, _ = _sample_segments(q[None], tgt[None], cells.step / 2)
+        tgt = nearest_image(fw.model, target[k], q)
+        pts, _, _ = sample_segments(q[None], tgt[None], cells.step / 2)
         outside = ~cells.feasible[cells.leaf(fw, pts)]
-        if not outside.any() or np.all(_pointwise_margin(fw.model, pts[outside]) > 0):
+        if not outside.any() or np.all(pointwise_margin(fw.model, pts[outside]) > 0):
             return int(feas[k]), np.vstack([q[None], tgt[None]])
     return None
 
 
-def _nearest_goal(fw, cells: _Cells, goal: np.ndarray, comp: np.ndarray, component: int,
+def _nearest_goal(fw, cells: PlannerCells, goal: np.ndarray, comp: np.ndarray, component: int,
                   tolerance: float):
     """Nearest (in body travel) point of a feasible leaf of ``component``, within tolerance."""
     feas = np.nonzero(cells.feasible & (comp == component))[0]
@@ -465,7 +240,7 @@ def _nearest_goal(fw, cells: _Cells, goal: np.ndarray, comp: np.ndarray, compone
                     axis=-1).reshape(-1, n)
     cand = (lo[:, None, :] + frac[None] * (hi - lo)[:, None, :]).reshape(-1, n)
     centre = 0.5 * (lo + hi)
-    img = _nearest_image(model, goal[None], centre)
+    img = nearest_image(model, goal[None], centre)
     clip = np.clip(img, lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
     cand = np.vstack([cand, clip])
     target = np.asarray(model.body_position(goal), dtype=float)
@@ -483,7 +258,7 @@ def _cell_path(fw, g: nx.Graph, s: int, t: int, weight: str, alpha: float) -> li
         return [s]
     from scipy.sparse.csgraph import dijkstra
 
-    cells = _cells(fw)
+    cells = planner_cells(fw)
     M = cells.matrix(g, weight, alpha)
     si, ti = np.searchsorted(cells.nodes, [s, t])
     _, pred = dijkstra(M, directed=False, indices=int(si), return_predecessors=True)
@@ -542,18 +317,18 @@ def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
     requested_goal = goal.copy()
     g = fwgraph.search_graph(fw)
     comp = fwgraph.components(fw)
-    cells = _cells(fw)
+    cells = planner_cells(fw)
 
-    s_att = _attach(fw, cells, start, comp)
+    s_att = attach(fw, cells, start, comp)
     if s_att is None:
         raise _refusal(fw, start, "start")
     s_leaf, s_pts = s_att
     component = int(comp[s_leaf])
-    g_att = _attach(fw, cells, goal, comp, allowed=component)
+    g_att = attach(fw, cells, goal, comp, allowed=component)
     adjusted = False
     offset = 0.0
     if g_att is None:
-        if _attach(fw, cells, goal, comp) is None:
+        if attach(fw, cells, goal, comp) is None:
             err = _refusal(fw, goal, "goal")
         else:
             err = PlanningError(f"no feasible connection at this resolution (depth {fw.depth}) "
@@ -565,7 +340,7 @@ def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
                                     f"{tolerance:g} m", err.reason)
             goal, offset = near
             adjusted = True
-            g_att = _attach(fw, cells, goal, comp, allowed=component)
+            g_att = attach(fw, cells, goal, comp, allowed=component)
         if g_att is None:
             raise err
     g_leaf, g_pts = g_att
@@ -574,15 +349,15 @@ def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
     centres = cells.centres[cell_path]
     # start (and its attach segment), cell centres, goal (attach segment reversed)
     raw = np.vstack([s_pts, centres, g_pts[::-1]])
-    raw = _unwrap(model, raw)
+    raw = unwrap(model, raw)
     n_head, n_tail = s_pts.shape[0] - 1, g_pts.shape[0] - 1
     core = raw[n_head:raw.shape[0] - n_tail]
-    refined = _smooth(fw, cells, _shortcut(fw, cells, core, weight, alpha), weight, alpha)
+    refined = smooth(fw, cells, shortcut(fw, cells, core, weight, alpha), weight, alpha)
     poly = np.vstack([raw[:n_head], refined, raw[raw.shape[0] - n_tail:]])
-    qs = _resample(poly, float(spacing))
+    qs = resample(poly, float(spacing))
     min_d = verify_path(model, qs)
     if not min_d > 0:  # a mislabelled cell (paper test): fall back to the cell centres
-        qs = _resample(raw, float(spacing))
+        qs = resample(raw, float(spacing))
         min_d = verify_path(model, qs)
         if not min_d > 0:
             raise PlanningError(

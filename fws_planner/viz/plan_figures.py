@@ -190,10 +190,10 @@ def save_plan_figure(fw, path, png: str | Path) -> Path:
 def _stance_mask(fw, stance, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """Body positions (world grid) in a feasible cell of the stance's FW, either elbow."""
     from fws_planner.core.robot import FEASIBLE
-    from fws_planner.planning.planner import _cells
+    from fws_planner.planning.cells import planner_cells
 
     local = np.stack([X.ravel(), Y.ravel() - stance.y_left], axis=-1)
-    cells = _cells(fw)
+    cells = planner_cells(fw)
     mask = np.zeros(local.shape[0], dtype=bool)
     for elbow in ("down", "up"):
         q = fw.model.ik_body(local, elbow=elbow)

@@ -1,0 +1,46 @@
+"""Checking a path afresh: d* along the waypoints and the segments between them.
+
+The planner's own checks use the tree's labels; :func:`verify_path` does not trust them:
+it evaluates d* with :func:`fws_planner.core.margin.evaluate` at the waypoints and at
+points sampled on every straight segment, and counts a sample out of reach or outside a
+joint range as -inf.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fws_planner.core import margin
+from fws_planner.exceptions import InputError
+
+
+def verify_path(model, qs, samples_per_segment: int = 16) -> float:
+    """Smallest d* (N) at the waypoints ``qs`` (k, n) and on the straight segments between
+    consecutive waypoints (``samples_per_segment`` points each), computed afresh with
+    :func:`fws_planner.core.margin.evaluate`. A sample out of reach or outside a joint range
+    counts as -inf. Feasible path: result > 0.
+
+    >>> from fws_planner.core.analytic import BallModel
+    >>> round(verify_path(BallModel(dim=2), [[-1.0, 0.0], [-1.0, 0.5]]), 6)
+    1.68
+    """
+    qs = np.asarray(qs, dtype=float)
+    if qs.ndim != 2 or qs.shape[0] == 0:
+        raise InputError("verify_path needs a (k, n) array of at least one configuration")
+    s = max(1, int(samples_per_segment))
+    if qs.shape[0] > 1:
+        t = np.arange(s) / s
+        a, b = qs[:-1], qs[1:]
+        pts = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, qs.shape[1])
+        pts = np.vstack([pts, qs[-1:]])
+    else:
+        pts = qs
+    return float(np.min(pointwise_margin(model, pts)))
+
+
+def pointwise_margin(model, pts: np.ndarray) -> np.ndarray:
+    """d* (N) at each configuration of ``pts`` (m, n); -inf out of reach or outside a joint
+    range."""
+    d = margin.evaluate(model, pts).d_star
+    ok = (model.reach(pts) > 0) & model.joint_ok(pts) & np.isfinite(d)
+    return np.where(ok, d, -np.inf)
