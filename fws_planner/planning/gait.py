@@ -257,17 +257,11 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
         (default :data:`~fws_planner.planning.stance.LIMBS`).
     """
     t0 = time.perf_counter()
-    for key, val in (("climb", climb), ("foothold_spacing", foothold_spacing),
-                     ("resolution", resolution), ("spacing", spacing)):
-        if not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-            raise ParameterError(key, val, "must be a positive number")
-    if not isinstance(min_margin, (int, float)) or not math.isfinite(min_margin):
-        raise ParameterError("min_margin", min_margin, "must be a finite number")
+    _check_climb_arguments(climb, foothold_spacing, resolution, spacing, min_margin)
     cache = cache if cache is not None else FwCache(capacity=32)
     before = cache.stats
     s_ = float(foothold_spacing)
     reach = params.a + params.b
-    W = params.W
     max_steps = max_steps or math.ceil(climb / s_) * 2 + 8
 
     def fw_of(stance: Stance):
@@ -308,15 +302,8 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
                                 "no_connection")
         lift_left = stance.y_left <= stance.y_right
         free = next(limb for limb in limbs if limb not in (stance.left, stance.right))
-        option = None
-        if same.any() and not same.all():
-            option = _best_foothold(params, stance, free, lift_left, ml, mr, s_, pts.subset(same),
-                                    fw, fw_of, W, min_margin)
-        if option is None or option.score < min_margin:
-            other = _best_foothold(params, stance, free, lift_left, ml, mr, s_, pts, fw, fw_of,
-                                   W, min_margin)
-            if other is not None and (option is None or other.score > option.score):
-                option = other
+        option = _next_option(params, stance, free, lift_left, ml, mr, s_, pts, same, fw, fw_of,
+                              min_margin)
         if option is None:
             side = "left" if lift_left else "right"
             raise PlanningError(
@@ -370,6 +357,34 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
     }
     return GaitPlan(tuple(stances), tuple(segments), tuple(transfers), float(end - y_start),
                     stats, tuple(fws), tuple(regions))
+
+
+def _check_climb_arguments(climb: float, foothold_spacing: float, resolution: float,
+                           spacing: float, min_margin: float) -> None:
+    for key, val in (("climb", climb), ("foothold_spacing", foothold_spacing),
+                     ("resolution", resolution), ("spacing", spacing)):
+        if not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+            raise ParameterError(key, val, "must be a positive number")
+    if not isinstance(min_margin, (int, float)) or not math.isfinite(min_margin):
+        raise ParameterError("min_margin", min_margin, "must be a finite number")
+
+
+def _next_option(params, stance: Stance, free: str, lift_left: bool, ml: int, mr: int,
+                 s_: float, pts: _Points, same: np.ndarray, fw, fw_of,
+                 min_margin: float) -> _Option | None:
+    """The next stance: first among body positions that keep the left knee on its side
+    (``same``), then among all of them if that gives none reaching ``min_margin``."""
+    W = params.W
+    option = None
+    if same.any() and not same.all():
+        option = _best_foothold(params, stance, free, lift_left, ml, mr, s_, pts.subset(same),
+                                fw, fw_of, W, min_margin)
+    if option is None or option.score < min_margin:
+        other = _best_foothold(params, stance, free, lift_left, ml, mr, s_, pts, fw, fw_of,
+                               W, min_margin)
+        if other is not None and (option is None or other.score > option.score):
+            option = other
+    return option
 
 
 def _start_configuration(fw, start_body) -> np.ndarray:
