@@ -7,7 +7,7 @@ STAMP := $(VENV)/.fws-installed
 export FASTRTPS_DEFAULT_PROFILES_FILE ?= $(CURDIR)/config/fastdds_loopback.xml
 export MPLBACKEND := Agg
 
-.PHONY: setup demo test lint bench bench-quick clean
+.PHONY: setup demo test test-fast lint bench bench-quick clean
 
 setup: $(STAMP)
 
@@ -22,10 +22,18 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m ruff check .
+	$(VENV)/bin/lint-imports
 	$(PY) -m pytest
+
+# The library without ROS processes or slow tests (a minute or two): for quick iterations.
+test-fast: $(STAMP)
+	$(PY) -m ruff check .
+	$(VENV)/bin/lint-imports
+	$(PY) -m pytest -m "not ros and not slow"
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
+	$(VENV)/bin/lint-imports
 
 bench: $(STAMP)
 	$(PY) -m fws_planner bench --json out/bench.json

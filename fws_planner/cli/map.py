@@ -27,25 +27,6 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
-def fw_document(fw, space: str) -> dict:
-    """The JSON document of ``fws map``."""
-    stats = fw.stats.to_dict()
-    return {
-        "params": fw.model.params.to_dict(),
-        "pose": fw.model.pose,
-        "depth": fw.depth,
-        "space": space,
-        "test": fw.test,
-        "cells": fw.cells(),
-        "stats": {
-            **stats["count"],
-            "d_star_evaluations": stats["d_star_evaluations"],
-            "boxes_tested": stats["boxes_tested"],
-            "seconds": stats["seconds"],
-        },
-    }
-
-
 def run(args: argparse.Namespace) -> int:
     from fws_planner.cli.parser import params_from_args
 
@@ -62,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
               "(an empty FW, not an error)", file=sys.stderr)
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(fw_document(fw, args.space)))
+        args.out.write_text(json.dumps(fw.to_dict(space=args.space)))
         print(f"wrote {args.out}", file=sys.stderr)
     if args.png:
         from fws_planner.viz.maps import save_map_figure

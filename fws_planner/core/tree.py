@@ -202,6 +202,38 @@ class ForceWorkspace:
             return self._derived.setdefault(name, value)
 
     # ----------------------------------------------------------------- export
+    def to_dict(self, space: str = "joint") -> dict[str, Any]:
+        """The JSON document of ``fws map``: params, pose, depth, test, cells and counts.
+
+        Parameters
+        ----------
+        space : str
+            ``"joint"`` or ``"body"``: the space of the figure that goes with it (the
+            cells are always in joint space, rad).
+
+        Returns
+        -------
+        dict
+            Keys ``params``, ``pose``, ``depth``, ``space``, ``test``, ``cells`` (see
+            :meth:`cells`) and ``stats`` (label counts, d* evaluations, boxes tested,
+            seconds).
+        """
+        stats = self.stats.to_dict()
+        return {
+            "params": self.model.params.to_dict(),
+            "pose": self.model.pose,
+            "depth": self.depth,
+            "space": space,
+            "test": self.test,
+            "cells": self.cells(),
+            "stats": {
+                **stats["count"],
+                "d_star_evaluations": stats["d_star_evaluations"],
+                "boxes_tested": stats["boxes_tested"],
+                "seconds": stats["seconds"],
+            },
+        }
+
     def cells(self) -> list[dict[str, Any]]:
         """JSON-ready list of ``{"lo", "hi", "label", "d_star", "binding"}`` (joint space, rad)."""
         lo, hi = self.lo, self.hi

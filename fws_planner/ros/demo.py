@@ -13,7 +13,6 @@ import sys
 import time
 from pathlib import Path
 
-from fws_planner.cli.map import fw_document
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.core.tree import build_force_workspace
@@ -33,7 +32,7 @@ def table1_demo(out: Path, depth: int = 8) -> list[str]:
     joint = save_map_figure(fw, out / "fw_table1_joint.png", space="joint")
     body = save_map_figure(fw, out / "fw_table1_body.png", space="body")
     doc = out / "fw_table1.json"
-    doc.write_text(json.dumps(fw_document(fw, "joint")))
+    doc.write_text(json.dumps(fw.to_dict(space="joint")))
     c = fw.stats.count
     return [
         f"Table 1 FW (P = 1, depth {depth}): {c['feasible']} feasible, {c['infeasible']} "
