@@ -26,14 +26,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from fws_planner.bench import machine_info, replace_marked_block
+from fws_planner.core.params import ClimberParams
+from fws_planner.design.sweep import SweepSpec, parse_vary, run_sweep
+from fws_planner.viz import design_figures
+
+#: The repository root (the docs this script updates live there).
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from fws_planner.bench.suite import machine_info, replace_marked_block  # noqa: E402
-from fws_planner.core.params import ClimberParams  # noqa: E402
-from fws_planner.design.sweep import SweepSpec, parse_vary, run_sweep  # noqa: E402
-from fws_planner.viz import design_figures  # noqa: E402
-
 START, END = "<!-- bench:design:start -->", "<!-- bench:design:end -->"
 
 

@@ -20,18 +20,15 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from fws_planner import ClimberParams, PlanarClimber, build_force_workspace  # noqa: E402
-from fws_planner.bench.suite import machine_info  # noqa: E402
-from fws_planner.core.robot import FEASIBLE  # noqa: E402
-from fws_planner.exceptions import PlanningError  # noqa: E402
-from fws_planner.planning.cache import FwCache  # noqa: E402
-from fws_planner.planning.gait import plan_climb  # noqa: E402
-from fws_planner.planning.graph import components, search_graph  # noqa: E402
-from fws_planner.planning.planner import plan, resolve_body  # noqa: E402
-from fws_planner.viz.plan_figures import DEMO_A, DEMO_B  # noqa: E402
+from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+from fws_planner.bench import machine_info
+from fws_planner.core.robot import FEASIBLE
+from fws_planner.exceptions import PlanningError
+from fws_planner.planning.cache import FwCache
+from fws_planner.planning.gait import plan_climb
+from fws_planner.planning.graph import components, search_graph
+from fws_planner.planning.planner import plan, resolve_body
+from fws_planner.viz.plan_figures import DEMO_A, DEMO_B
 
 
 def machine() -> dict:

@@ -1,7 +1,8 @@
 """``fws bench``: the FW cell tests, a uniform LP grid and OMPL measured side by side.
 
-Prints the tables of :func:`fws_planner.bench.suite.format_report` on stdout (progress on
-stderr); ``--json FILE`` writes the full tables and the ``summary`` object.
+Prints the tables of :func:`fws_planner.bench.report.format_report` on stdout (progress on
+stderr); ``--json FILE`` writes the full tables and the ``summary`` object. The benchmark
+library is imported only when the command runs, so that ``fws --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -11,10 +12,9 @@ import json
 import sys
 from pathlib import Path
 
-from fws_planner.bench.suite import BenchConfig, format_report, run_benchmarks
 
-
-def add_parser(sub) -> None:
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``fws bench`` with the ``fws`` sub-command parsers ``sub``."""
     p = sub.add_parser("bench", help="benchmarks: FW build vs paper test vs LP grid, d* "
                        "throughput, planning vs OMPL, memory")
     p.add_argument("--quick", action="store_true",
@@ -26,6 +26,9 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the full (or ``--quick``) benchmark; print the report, write ``--json``."""
+    from fws_planner.bench import BenchConfig, format_report, run_benchmarks
+
     cfg = BenchConfig.quick() if args.quick else BenchConfig.full()
     print(f"fws bench: {cfg.name} run (tables {', '.join(cfg.tables)}, depths "
           f"{', '.join(map(str, cfg.depths))})", file=sys.stderr)

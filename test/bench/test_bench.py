@@ -13,8 +13,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from fws_planner.bench import suite as bench
-from fws_planner.bench.suite import BenchConfig
+import fws_planner.bench as bench
+from fws_planner.bench import BenchConfig
+from fws_planner.bench.pathcheck import check_points
+from fws_planner.bench.reference import grid_keys, periodic_components
 from fws_planner.cli.parser import main
 from fws_planner.core import margin
 
@@ -90,7 +92,7 @@ def test_false_feasible_counting_catches_a_wrong_label():
     model = bench.model_of("table1")
     ref = bench.reference_grid(model, 3)
     acc = bench.grid_accuracy(model, 8, np.ones(64, dtype=bool), ref)
-    cells = bench._grid_keys(model, ref.points, 8)
+    cells = grid_keys(model, ref.points, 8)
     assert acc.false_feasible_cells == np.unique(cells[~ref.feasible]).size > 0
     assert math.isclose(acc.misclassified_area, (~ref.feasible).sum() * ref.point_area)
 
@@ -103,12 +105,12 @@ def test_periodic_components_wrap():
 
 
 def periodic_count(mask, periodic):
-    return int(bench.periodic_components(mask, periodic).max()) + 1
+    return int(periodic_components(mask, periodic).max()) + 1
 
 
 def test_densify_goes_the_short_way_round():
     model = bench.model_of("table1")
-    pts = bench.densify(model, np.array([[3.0, 0.0], [-3.0, 0.0]]), 0.05)
+    pts = check_points(model, np.array([[3.0, 0.0], [-3.0, 0.0]]), 0.05)
     assert np.all(np.abs(pts[:, 0]) >= 3.0 - 1e-12)  # across the seam, not through 0
 
 

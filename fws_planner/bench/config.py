@@ -1,0 +1,131 @@
+"""What one benchmark run covers: :class:`BenchConfig` and the parameter sets it names.
+
+Examples
+--------
+>>> cfg = BenchConfig.quick()
+>>> cfg.deepest, cfg.planning_depth, cfg.runs_paper(6), cfg.runs_paper(7)
+(7, 7, False, True)
+>>> model_of("table1").dim
+2
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.params import ClimberParams
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """What one benchmark run covers.
+
+    Attributes
+    ----------
+    tables : tuple of str
+        Parameter sets of the build benchmark.
+    depths : tuple of int
+        Tree depths of the build benchmark.
+    paper_depths : tuple of int or None
+        Depths at which the (slow) paper test also runs; None = all ``depths``.
+    repeats : int
+        Repeats of the fast timings (default build, vectorised grid); median taken.
+    slow_repeats : int
+        Repeats of the slow timings (paper test, per-point LP grid).
+    lp_max_points : int or None
+        Per-point LP grid: at most this many grid points are solved (a random subset, time
+        extrapolated linearly to the whole grid); None = every point.
+    throughput_table : str
+        Parameter set of the per-configuration d* benchmark.
+    vector_configs : int
+        Configurations per call of the vectorised route.
+    lp_configs : int
+        Configurations solved one by one by each LP route.
+    plan_table : str
+        Parameter set of the planning benchmark.
+    plan_depth : int or None
+        FW depth of the planning benchmark; None = the deepest of ``depths``.
+    pairs : int
+        Start/goal pairs.
+    disconnected_pairs : int
+        How many of them are drawn from different connected components of the reference
+        grid (so that no feasible connection exists).
+    time_limit : float
+        OMPL time limit per query (s).
+    seed : int
+        Seed of every random choice (numpy and OMPL).
+    memory : bool
+        Run the memory benchmark (one subprocess per parameter set).
+    name : str
+        Name of the run shown in the report (``full``, ``quick``, ``tiny``).
+    """
+
+    tables: tuple[str, ...] = ("table1", "table2", "table3")
+    depths: tuple[int, ...] = (6, 7, 8)
+    paper_depths: tuple[int, ...] | None = None
+    repeats: int = 5
+    slow_repeats: int = 1
+    lp_max_points: int | None = None
+    throughput_table: str = "table2"
+    vector_configs: int = 100_000
+    lp_configs: int = 300
+    plan_table: str = "table2"
+    plan_depth: int | None = None
+    pairs: int = 20
+    disconnected_pairs: int = 5
+    time_limit: float = 1.0
+    seed: int = 20240607
+    memory: bool = True
+    name: str = "full"
+
+    @classmethod
+    def full(cls) -> BenchConfig:
+        """The full run: three tables, depths 6-8, every grid point solved by an LP."""
+        return cls()
+
+    @classmethod
+    def quick(cls) -> BenchConfig:
+        """``fws bench --quick``: table1 at depths 6 and 7, the paper test at 7 only, the
+        LP grid on a random subset (extrapolated), OMPL limited to 0.3 s a query."""
+        return cls(tables=("table1",), depths=(6, 7), paper_depths=(7,), repeats=3,
+                   lp_max_points=1500, lp_configs=200, time_limit=0.3, name="quick")
+
+    @classmethod
+    def tiny(cls) -> BenchConfig:
+        """Smallest case (tests, doctests): seconds, not minutes."""
+        return cls(tables=("table1",), depths=(3,), repeats=1, lp_max_points=40,
+                   vector_configs=2000, lp_configs=5, plan_depth=5, pairs=2,
+                   disconnected_pairs=1, time_limit=0.05, memory=False, name="tiny")
+
+    @property
+    def deepest(self) -> int:
+        """The deepest depth of the build benchmark (where the summary is taken)."""
+        return max(self.depths)
+
+    @property
+    def planning_depth(self) -> int:
+        """FW depth of the planning benchmark (``plan_depth``, else :attr:`deepest`)."""
+        return self.plan_depth if self.plan_depth is not None else self.deepest
+
+    def runs_paper(self, depth: int) -> bool:
+        """Whether the paper test runs at ``depth``."""
+        return self.paper_depths is None or depth in self.paper_depths
+
+
+def model_of(table: str, pose: int = 1) -> PlanarClimber:
+    """The climber of a named parameter set.
+
+    Parameters
+    ----------
+    table : str
+        ``table1``, ``table2`` or ``table3``.
+    pose : int
+        Limb 2 pose (1 elbow-down, 2 elbow-up).
+
+    Returns
+    -------
+    PlanarClimber
+        The model the benchmarks run on.
+    """
+    return PlanarClimber(ClimberParams.from_name(table), pose=pose)

@@ -1,0 +1,205 @@
+"""The dense reference: a uniform grid finer than the finest cells, its labels and its
+connected components, and the accuracy of tree or grid labels measured against it.
+
+The reference label of a point is :func:`fws_planner.core.margin.feasible` (reach, joint
+ranges, d* > 0); the grid has :data:`REFERENCE_FACTOR` points per finest cell and axis.
+
+Examples
+--------
+>>> from fws_planner.bench.config import model_of
+>>> ref = reference_grid(model_of("table1"), 2)
+>>> ref.per_axis, ref.points.shape, bool(ref.feasible.any())
+(16, (256, 2), True)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from fws_planner.core import margin
+from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
+from fws_planner.core.tree import linear_index
+
+#: The reference grid has this many points per finest cell and axis.
+REFERENCE_FACTOR = 4
+#: Reference points evaluated per numpy call (bounds the memory of the closed form).
+CHUNK = 1 << 17
+
+
+def grid_points(model, per_axis: int) -> np.ndarray:
+    """Centres of a uniform grid of ``per_axis`` cells per axis over the model's box.
+
+    Parameters
+    ----------
+    model : PlanarClimber
+        Any model with ``lower``, ``upper`` (rad) and ``dim``.
+    per_axis : int
+        Cells per axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        (per_axis^n, n) configurations (rad), row-major: the index of a point is its
+        integer coordinates read as digits in base ``per_axis``.
+    """
+    axes = [model.lower[j] + (np.arange(per_axis) + 0.5) * (model.upper[j] - model.lower[j])
+            / per_axis for j in range(model.dim)]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return np.stack(mesh, axis=-1).reshape(-1, model.dim)
+
+
+def grid_keys(model, q: np.ndarray, per_axis: int) -> np.ndarray:
+    """Row-major index (as in :func:`grid_points`) of the grid cell containing each q (rad)."""
+    idx = np.floor((q - model.lower) / (model.upper - model.lower) * per_axis).astype(np.int64)
+    return linear_index(np.clip(idx, 0, per_axis - 1), per_axis)
+
+
+def feasible_chunked(model, q: np.ndarray) -> np.ndarray:
+    """:func:`margin.feasible` at q (M, n) in chunks of :data:`CHUNK` points (bounded memory)."""
+    out = np.empty(q.shape[0], dtype=bool)
+    for s in range(0, q.shape[0], CHUNK):
+        out[s:s + CHUNK] = margin.feasible(model, q[s:s + CHUNK])
+    return out
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Dense reference labels.
+
+    Attributes
+    ----------
+    per_axis : int
+        Points per axis.
+    points : numpy.ndarray
+        (M, n) grid points (rad), as :func:`grid_points`.
+    feasible : numpy.ndarray
+        (M,) reference labels.
+    point_area : float
+        C-space area per point (rad^n).
+    """
+
+    per_axis: int
+    points: np.ndarray
+    feasible: np.ndarray
+    point_area: float
+
+
+def reference_grid(model, depth: int, factor: int = REFERENCE_FACTOR) -> Reference:
+    """Reference grid ``factor`` times finer than the finest cells of ``depth``."""
+    per_axis = factor * (1 << depth)
+    pts = grid_points(model, per_axis)
+    area = float(np.prod(model.upper - model.lower)) / pts.shape[0]
+    return Reference(per_axis, pts, feasible_chunked(model, pts), area)
+
+
+def periodic_components(mask: np.ndarray, periodic: Sequence[bool]) -> np.ndarray:
+    """Connected-component labels (4-connectivity, -1 outside ``mask``) of a boolean grid
+    whose periodic axes wrap around.
+
+    This labels the feasible points of the dense reference grid, the benchmark's ground
+    truth of which start/goal pairs have a feasible connection. It is deliberately not
+    :func:`fws_planner.planning.graph.components`, which labels the leaves of an FW's
+    search graph: the planner under test answers from those, so judging it by them would
+    be circular, and endpoints in mixed leaves have no leaf component at all.
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        Boolean grid, one axis per C-space axis.
+    periodic : sequence of bool
+        Per axis: the first and last layer are neighbours.
+
+    Returns
+    -------
+    numpy.ndarray
+        Component label (0, 1, ...) per grid point, -1 where ``mask`` is false.
+
+    Examples
+    --------
+    >>> m = np.array([[1, 0, 1], [0, 0, 0], [1, 0, 1]], dtype=bool)
+    >>> int(periodic_components(m, (True, True)).max()) + 1
+    1
+    >>> int(periodic_components(m, (False, False)).max()) + 1
+    4
+    """
+    import scipy.ndimage
+    import scipy.sparse
+    import scipy.sparse.csgraph
+
+    lab, k = scipy.ndimage.label(mask)
+    a_list, b_list = [], []
+    for ax, per in enumerate(periodic):
+        if not per:
+            continue
+        first = np.take(lab, 0, axis=ax)
+        last = np.take(lab, -1, axis=ax)
+        both = (first > 0) & (last > 0)
+        a_list.append(first[both])
+        b_list.append(last[both])
+    a = np.concatenate(a_list) if a_list else np.zeros(0, dtype=np.int64)
+    b = np.concatenate(b_list) if b_list else np.zeros(0, dtype=np.int64)
+    adj = scipy.sparse.coo_matrix((np.ones(a.size), (a, b)), shape=(k + 1, k + 1))
+    _n, comp = scipy.sparse.csgraph.connected_components(adj, directed=False)
+    _, comp = np.unique(comp[1:], return_inverse=True)
+    out = np.full(lab.shape, -1, dtype=np.int64)
+    out[lab > 0] = comp[lab[lab > 0] - 1]
+    return out
+
+
+def reference_components(model, ref: Reference) -> np.ndarray:
+    """:func:`periodic_components` of the feasible reference points, (M,) like ``ref``."""
+    shape = (ref.per_axis,) * model.dim
+    return periodic_components(ref.feasible.reshape(shape), model.periodic).reshape(-1)
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """Labels against the reference (see :class:`fws_planner.bench.results.BuildRow`).
+
+    Attributes
+    ----------
+    misclassified_area : float
+        Area (rad^2) of reference points labelled the wrong way (mixed cells excluded).
+    unresolved_area : float
+        Area (rad^2) of reference points in mixed cells.
+    false_feasible_cells : int
+        Cells labelled feasible containing an infeasible reference point.
+    uniform_mixed_area : float
+        Area (rad^2) of mixed cells whose reference points all carry one label.
+    """
+
+    misclassified_area: float
+    unresolved_area: float
+    false_feasible_cells: int
+    uniform_mixed_area: float
+
+
+def _accuracy(cell_of_point: np.ndarray, label_of_cell: np.ndarray, ref: Reference) -> Accuracy:
+    lab = label_of_cell[cell_of_point]
+    wrong = ((lab == FEASIBLE) & ~ref.feasible) | ((lab == INFEASIBLE) & ref.feasible)
+    false_feas = np.unique(cell_of_point[(lab == FEASIBLE) & ~ref.feasible]).size
+    mixed = lab == MIXED
+    n_cells = label_of_cell.shape[0]
+    n_feas = np.bincount(cell_of_point[mixed], weights=ref.feasible[mixed], minlength=n_cells)
+    n_all = np.bincount(cell_of_point[mixed], minlength=n_cells)
+    uniform = (n_all > 0) & ((n_feas == 0) | (n_feas == n_all))
+    return Accuracy(float(wrong.sum()) * ref.point_area,
+                    float(mixed.sum()) * ref.point_area, int(false_feas),
+                    float(n_all[uniform].sum()) * ref.point_area)
+
+
+def tree_accuracy(fw, ref: Reference) -> Accuracy:
+    """Accuracy of an FW's leaf labels against the reference."""
+    leaf = np.concatenate([fw.locate(ref.points[s:s + CHUNK])
+                           for s in range(0, ref.points.shape[0], CHUNK)])
+    return _accuracy(leaf, fw.label, ref)
+
+
+def grid_accuracy(model, per_axis: int, feasible: np.ndarray, ref: Reference) -> Accuracy:
+    """Accuracy of grid labels (each of the ``per_axis``^n grid cells labelled by its
+    centre point, ``feasible`` in :func:`grid_points` order)."""
+    labels = np.where(feasible, FEASIBLE, INFEASIBLE).astype(np.int8)
+    return _accuracy(grid_keys(model, ref.points, per_axis), labels, ref)
