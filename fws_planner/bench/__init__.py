@@ -1,5 +1,5 @@
 """Benchmarks side by side: the FW cell tests, a uniform grid of LPs, and OMPL, in one run
-(behind ``fws bench``; a leaf: nothing in the package imports it).
+(behind ``fws bench``; a leaf: only the CLI imports it, and only when the command runs).
 
 Every benchmark is a function that returns frozen result rows (dataclasses with SI units,
 :mod:`~fws_planner.bench.results`); :func:`run_benchmarks` runs them all on the same inputs
