@@ -3,6 +3,15 @@
 Every error a user can cause is a :class:`FwsError`; its message says what was wrong,
 which value, and why. The CLI turns one into a single line on stderr and exit status 2;
 the node turns one into a log line, a ``~/status`` message and an empty answer.
+
+Examples
+--------
+>>> from fws_planner import ClimberParams, ParameterError
+>>> try:
+...     ClimberParams.from_name("table1").with_overrides({"W": "-1"})
+... except ParameterError as e:
+...     print(e.key, isinstance(e, FwsError))
+W True
 """
 
 from __future__ import annotations

@@ -36,7 +36,7 @@ def leaf_categories(fw) -> np.ndarray:
     return cat
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class BodyMap:
     """A raster of the FW over body positions (m, in ``world``).
 
@@ -60,6 +60,11 @@ class BodyMap:
     elbow: str
     resolution: float
 
+    def __repr__(self) -> str:
+        ny, nx = self.category.shape
+        return (f"BodyMap({nx}x{ny} cells of {self.resolution:g} m, elbow={self.elbow!r}, "
+                f"free={self.area(FREE):.4g} m^2)")
+
     @property
     def extent(self) -> tuple[float, float, float, float]:
         r = 0.5 * self.resolution
@@ -72,10 +77,36 @@ class BodyMap:
 
 def body_map(fw, resolution: float = 0.005, elbow: str = "down", y_offset: float = 0.0,
              x_offset: float = 0.0) -> BodyMap:
-    """Rasterise ``fw`` (a climber FW) in body space with the left limb's ``elbow`` branch.
+    """The FW of a climber stance as a raster over body positions (one sheet of the left limb).
 
-    The raster covers the disc limb 1 can reach: |X - C_L| <= a + b. ``x_offset`` and
-    ``y_offset`` (m) place the stance's left contact in ``world``.
+    The raster covers the disc limb 1 can reach, |X - C_L| <= a + b; each cell takes the
+    label of the leaf its configuration (left limb on the ``elbow`` branch) lies in.
+
+    Parameters
+    ----------
+    fw : ForceWorkspace
+        The FW of a climber stance (its model needs ``params`` and ``ik_body``).
+    resolution : float
+        Raster cell size (m).
+    elbow : str
+        Branch of the left limb, ``"down"`` or ``"up"``.
+    y_offset, x_offset : float
+        Position of the stance's left contact in ``world`` (m).
+
+    Returns
+    -------
+    BodyMap
+        Categories, labels, leaves and configurations per raster cell.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), depth=5)
+    >>> m = body_map(fw, resolution=0.01)
+    >>> m
+    BodyMap(61x61 cells of 0.01 m, elbow='down', free=... m^2)
+    >>> m.area(FREE) > 0
+    True
     """
     p = fw.model.params
     reach = p.a + p.b

@@ -13,14 +13,34 @@ planner changes. :mod:`fws_planner.core.climber` is the reference robot and
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from fws_planner.core.interval import Interval
 
-#: Cell labels, as stored in the tree's ``label`` array.
-INFEASIBLE, FEASIBLE, MIXED = 0, 1, 2
+
+class Label(IntEnum):
+    """Label of a cell of the 2^n-tree, as stored in :attr:`ForceWorkspace.label` (int8).
+
+    ``INFEASIBLE``: no configuration in the cell satisfies every limit; ``FEASIBLE``: every
+    configuration does (proven by the cell tests); ``MIXED``: undecided at this depth, never
+    planned through.
+
+    Examples
+    --------
+    >>> Label.FEASIBLE == 1, Label(2).name
+    (True, 'MIXED')
+    """
+
+    INFEASIBLE = 0
+    FEASIBLE = 1
+    MIXED = 2
+
+
+INFEASIBLE, FEASIBLE, MIXED = Label.INFEASIBLE, Label.FEASIBLE, Label.MIXED
+#: JSON names of the labels.
 LABEL_NAMES = {INFEASIBLE: "infeasible", FEASIBLE: "feasible", MIXED: "mixed"}
 
 #: Binding codes below zero are not force rows.
@@ -29,7 +49,20 @@ BIND_NONE, BIND_KINEMATIC, BIND_JOINT = -1, -2, -3
 
 @runtime_checkable
 class RobotModel(Protocol):
-    """What the tree, the margin routes and the planner need from a robot (one stance)."""
+    """What the tree, the margin routes and the planner need from a robot (one stance).
+
+    A new robot is one module with a class that has these attributes and methods; the
+    tree, the margin routes, the graph and the planner use nothing else. The planner and
+    the body-space maps also use ``ik_body`` and ``contact_report`` where a model has them.
+
+    Examples
+    --------
+    >>> from fws_planner import BallModel, ClimberParams, PlanarClimber
+    >>> isinstance(PlanarClimber(ClimberParams.from_name("table1")), RobotModel)
+    True
+    >>> isinstance(BallModel(dim=3), RobotModel)
+    True
+    """
 
     #: Dimension n of the configuration space.
     dim: int

@@ -163,6 +163,12 @@ class ForceWorkspace:
             out = np.where(hit & (out < 0), rows[pos], out)
         return out.reshape(shape)
 
+    def __repr__(self) -> str:
+        c = np.bincount(self.label.astype(np.int64), minlength=3)
+        return (f"ForceWorkspace(depth={self.depth}, test={self.test!r}, "
+                f"leaves={self.n_leaves}, feasible={c[FEASIBLE]}, "
+                f"infeasible={c[INFEASIBLE]}, mixed={c[MIXED]})")
+
     def label_at(self, q: np.ndarray) -> np.ndarray:
         """Label of the leaf containing each q (..., n)."""
         return self.label[self.locate(q)]
@@ -266,6 +272,32 @@ def binding_name(model, code: int) -> str | None:
     return model.row_names[code]
 
 
+def locate(fw: ForceWorkspace, q: np.ndarray) -> np.ndarray:
+    """Leaf index of each configuration in ``q`` (point location in the 2^n-tree).
+
+    Parameters
+    ----------
+    fw : ForceWorkspace
+        A built FW.
+    q : array_like
+        Configurations (..., n) (rad); periodic axes are wrapped into the box first.
+
+    Returns
+    -------
+    numpy.ndarray
+        Leaf rows (...) of ``fw``, int64; ``fw.label[locate(fw, q)]`` are their labels.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, Label, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), depth=5)
+    >>> leaf = locate(fw, [[0.0, 1.4], [2 * np.pi, 1.4]])   # the same place twice
+    >>> bool(leaf[0] == leaf[1]), Label(fw.label[leaf[0]]).name in Label.__members__
+    (True, True)
+    """
+    return fw.locate(q)
+
+
 def _build_locator(fw: ForceWorkspace) -> dict:
     """Point-location table of ``fw``: per level, the sorted linear keys and their rows."""
     table = {}
@@ -317,16 +349,45 @@ def build_force_workspace(
     progress: bool = False,
     split: int = 2,
 ) -> ForceWorkspace:
-    """Build the FW of ``model`` down to ``depth`` (cells of side span / 2^depth).
+    """Build the force workspace of ``model`` down to ``depth``.
+
+    Every box of a level is tested at once (kinematic reach, joint ranges, forces); mixed
+    boxes are split into 2^n children down to ``depth`` (cells of side span / 2^depth, rad).
 
     Parameters
     ----------
-    model: a :class:`~fws_planner.core.robot.RobotModel`.
-    depth: finest level (>= 0).
-    test: ``"default"`` (rigorous interval bounds) or ``"paper"`` (centre LP + local search).
-    merge: merge equal-labelled siblings after subdivision.
-    progress: show a progress bar on stderr when the build takes more than a second.
-    split: sub-boxes per axis the default force test bounds separately (1 = none).
+    model : RobotModel
+        One stance of one robot (:class:`~fws_planner.core.robot.RobotModel`).
+    depth : int
+        Finest level, 0..``MAX_DEPTH``.
+    test : str
+        Force cell test: ``"default"`` (rigorous interval bounds: a feasible or infeasible
+        label is proven) or ``"paper"`` (centre LP plus a local search, for comparison).
+    merge : bool
+        Merge equal-labelled siblings after subdivision.
+    progress : bool
+        Show a progress bar on stderr when the build takes more than a second.
+    split : int
+        Sub-boxes per axis that the default force test bounds separately (1 = none).
+
+    Returns
+    -------
+    ForceWorkspace
+        The leaves with their labels, d* at the centres (N) and binding constraints.
+
+    Raises
+    ------
+    ParameterError
+        If ``depth`` or ``test`` is out of range.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), depth=5)
+    >>> fw
+    ForceWorkspace(depth=5, test='default', leaves=..., feasible=..., infeasible=..., mixed=...)
+    >>> fw.stats.count["feasible"] > 0
+    True
     """
     if not isinstance(depth, (int, np.integer)) or not 0 <= depth <= MAX_DEPTH:
         raise ParameterError("depth", depth, f"must be an integer in 0..{MAX_DEPTH}")

@@ -99,10 +99,27 @@ def _checksum(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> str:
 class FwCache:
     """LRU cache of :class:`~fws_planner.core.tree.ForceWorkspace` objects, thread-safe.
 
+    One build per key at a time: concurrent requests for the same FW wait for the first.
+
     Parameters
     ----------
-    capacity: FWs kept in memory (least recently used dropped first).
-    directory: if given, FWs are also stored there as ``.npz`` files and read back.
+    capacity : int
+        FWs kept in memory (least recently used dropped first), >= 1.
+    directory : str or pathlib.Path, optional
+        If given, FWs are also stored there as ``.npz`` files and read back.
+
+    Raises
+    ------
+    ParameterError
+        If ``capacity`` is not an integer >= 1 or ``directory`` cannot be created.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, FwCache, PlanarClimber
+    >>> cache = FwCache(capacity=2)
+    >>> fw, hit = cache.get_or_build(PlanarClimber(ClimberParams.from_name("table2")), depth=4)
+    >>> hit, len(cache)
+    (False, 1)
     """
 
     def __init__(self, capacity: int = 8, directory: str | Path | None = None) -> None:

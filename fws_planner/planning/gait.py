@@ -148,6 +148,10 @@ class GaitPlan:
     fws: tuple = field(default=(), compare=False, repr=False)
     regions: tuple = field(default=(), compare=False, repr=False)
 
+    def __repr__(self) -> str:
+        return (f"GaitPlan(stances={len(self.stances)}, transfers={len(self.transfers)}, "
+                f"climbed={self.climbed:.4g} m)")
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "stances": [s.to_dict() for s in self.stances],
@@ -234,27 +238,67 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
                resolution: float = DEFAULT_RESOLUTION, min_margin: float = 0.5,
                max_steps: int | None = None, progress: bool = False,
                limbs: tuple[str, str, str] = LIMBS) -> GaitPlan:
-    """Plan a climb of ``climb`` metres (body rise) between the walls; see the module
-    docstring.
+    """Plan a climb between the two walls: motions in each stance and the transfers.
+
+    See the module docstring for the method (repeated two-limb pull-ups, one FW per
+    relative contact height, shared through the cache).
 
     Parameters
     ----------
-    params: the climber (:class:`~fws_planner.core.params.ClimberParams`); its ``h`` is the
-        right contact's height in the start stance (the left contact is the origin).
-    climb: requested body rise (m, > 0).
-    depth: tree depth of every stance's FW.
-    spacing: waypoint spacing inside a stance (rad, joint space).
-    foothold_spacing: distance between candidate foothold heights on a wall (m).
-    cache: FW cache to use (a private one if None).
-    start_body: start body position in ``world`` (m); default: the largest-margin cell.
-    weight, alpha: edge weight of the motions inside a stance (see :func:`plan`).
-    pose: P of the right limb in the start stance.
-    resolution: body-space raster of the transfer regions (m).
-    min_margin: min(d*)/W a transfer must reach for a higher foothold to be preferred.
-    max_steps: give up after this many transfers (default from the climb and spacing).
-    progress: show a progress bar (stderr) over the climbed height.
-    limbs: the three limb names: the start stance's left and right limb, then the free one
+    params : ClimberParams
+        The climber; its ``h`` is the right contact's height in the start stance (m; the
+        left contact is the origin).
+    climb : float
+        Requested body rise (m, > 0).
+    depth : int
+        Tree depth of every stance's FW.
+    spacing : float
+        Waypoint spacing inside a stance (rad, joint space).
+    foothold_spacing : float
+        Distance between candidate foothold heights on a wall (m).
+    cache : FwCache, optional
+        FW cache to use (a private one if None).
+    start_body : sequence of float, optional
+        Start body position in ``world`` (m); default: the largest-margin cell.
+    weight : str
+        Edge weight of the motions inside a stance (see :func:`~.planner.plan`).
+    alpha : float
+        Exponent of the margin weight (-).
+    pose : int
+        P of the right limb in the start stance (1 elbow-down, 2 elbow-up).
+    resolution : float
+        Body-space raster of the transfer regions (m).
+    min_margin : float
+        min(d*)/W (-) a transfer must reach for a higher foothold to be preferred.
+    max_steps : int, optional
+        Give up after this many transfers (default from the climb and spacing).
+    progress : bool
+        Show a progress bar (stderr) over the climbed height.
+    limbs : tuple of str
+        The three limb names: the start stance's left and right limb, then the free one
         (default :data:`~fws_planner.planning.stance.LIMBS`).
+
+    Returns
+    -------
+    GaitPlan
+        Stances, one path segment per stance, the transfers and the height climbed (m).
+
+    Raises
+    ------
+    ParameterError
+        If a numeric argument is not a positive finite number.
+    PlanningError
+        If a stance has no feasible body position, no foothold gives a transfer region,
+        or the climb stalls (``reason`` ``no_connection``).
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, plan_climb
+    >>> g = plan_climb(ClimberParams.from_name("table3"), climb=0.3, depth=6)
+    >>> g
+    GaitPlan(stances=..., transfers=..., climbed=... m)
+    >>> g.climbed >= 0.3
+    True
     """
     t0 = time.perf_counter()
     _check_climb_arguments(climb, foothold_spacing, resolution, spacing, min_margin)

@@ -104,6 +104,12 @@ class PlannedPath:
         """Waypoint body positions in ``world`` as a (k, 2) array (m)."""
         return np.array([w.body for w in self.waypoints], dtype=float)
 
+    def __repr__(self) -> str:
+        adjusted = ", goal_adjusted=True" if self.goal_adjusted else ""
+        return (f"PlannedPath(weight={self.weight!r}, waypoints={len(self.waypoints)}, "
+                f"length_body={self.length_body:.4g} m, min_d_star={self.min_d_star:.4g} N"
+                f"{adjusted})")
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "waypoints": [w.to_dict() for w in self.waypoints],
@@ -134,11 +140,37 @@ def _as_q(model, q, what: str) -> np.ndarray:
 
 
 def resolve_body(fw, body_xy, elbow: str = "down", y_offset: float = 0.0) -> np.ndarray:
-    """Configuration (rad) of the FW's stance that puts the body at ``body_xy`` in ``world``.
+    """The configuration of the FW's stance that puts the body at ``body_xy``.
 
-    The left limb takes the ``elbow`` branch (``down`` or ``up``); the right limb's pose
-    is the FW's. ``y_offset`` (m) is the height of the stance's left contact in ``world``.
-    Refuses (InputError) a body position that either limb cannot reach.
+    Parameters
+    ----------
+    fw : ForceWorkspace
+        The FW of the stance (its model needs ``ik_body``, as the climber has).
+    body_xy : sequence of float
+        Body position (x, y) in ``world`` (m).
+    elbow : str
+        Branch of the left limb, ``"down"`` or ``"up"``; the right limb's pose is the FW's.
+    y_offset : float
+        Height of the stance's left contact in ``world`` (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        The configuration (q1, q2) (rad).
+
+    Raises
+    ------
+    InputError
+        If the position is not two finite numbers, the elbow is unknown, or either limb
+        cannot reach the position.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=4)
+    >>> q = resolve_body(fw, (0.5, 0.2))
+    >>> [round(float(v), 6) for v in fw.model.body_position(q)]
+    [0.5, 0.2]
     """
     model = fw.model
     try:
@@ -290,17 +322,54 @@ def cell_path_reference(fw, s: int, t: int, weight: str = "distance",
 def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
          spacing: float = DEFAULT_SPACING, tolerance: float = 0.0,
          y_offset: float = 0.0) -> PlannedPath:
-    """Plan from ``start_q`` to ``goal_q`` (rad) in the FW ``fw``; see the module docstring.
+    """Plan a path from ``start_q`` to ``goal_q`` inside one force workspace.
+
+    Dijkstra over the feasible cells, then refinement into a polyline (see the module
+    docstring), re-checked afresh with :func:`~fws_planner.planning.verify.verify_path`.
 
     Parameters
     ----------
-    weight: ``distance`` or ``margin``.
-    alpha: exponent of the margin weight (-), default 5 as in the paper.
-    spacing: largest joint-space distance between consecutive waypoints (rad).
-    tolerance: if > 0, an infeasible or unconnected goal is replaced by the nearest
-        feasible configuration connected to the start whose body position lies within
+    fw : ForceWorkspace
+        The FW of the stance.
+    start_q, goal_q : sequence of float
+        Start and goal configurations (rad).
+    weight : str
+        ``"distance"`` (shortest body travel) or ``"margin"`` (steers clear of the limits).
+    alpha : float
+        Exponent of the margin weight (-), default 5 as in the paper.
+    spacing : float
+        Largest joint-space distance between consecutive waypoints (rad).
+    tolerance : float
+        If > 0, an infeasible or unconnected goal is replaced by the nearest feasible
+        configuration connected to the start whose body position lies within
         ``tolerance`` (m) of the requested one (``goal_adjusted`` then says so).
-    y_offset: height (m) of the stance's left contact in ``world`` (for body positions).
+    y_offset : float
+        Height of the stance's left contact in ``world`` (m), for the body positions.
+
+    Returns
+    -------
+    PlannedPath
+        Waypoints from start to goal, body travel (m), min d* (N) and statistics.
+
+    Raises
+    ------
+    ParameterError
+        If ``weight``, ``alpha``, ``spacing`` or ``tolerance`` is out of range.
+    InputError
+        If a configuration is not n finite numbers inside the C-space box.
+    PlanningError
+        If the start or goal is infeasible or they are not connected (``reason`` says
+        which: ``start_infeasible``, ``goal_infeasible``, ``no_connection``).
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
+    >>> path = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.85, 0.0)))
+    >>> path
+    PlannedPath(weight='distance', waypoints=..., length_body=... m, min_d_star=... N)
+    >>> path.min_d_star > 0
+    True
     """
     t0 = time.perf_counter()
     if weight not in WEIGHTS:

@@ -15,11 +15,33 @@ from fws_planner.exceptions import InputError
 
 
 def verify_path(model, qs, samples_per_segment: int = 16) -> float:
-    """Smallest d* (N) at the waypoints ``qs`` (k, n) and on the straight segments between
-    consecutive waypoints (``samples_per_segment`` points each), computed afresh with
-    :func:`fws_planner.core.margin.evaluate`. A sample out of reach or outside a joint range
-    counts as -inf. Feasible path: result > 0.
+    """The smallest d* along a path, computed afresh (a path is feasible when it is > 0).
 
+    d* is evaluated with :func:`fws_planner.core.margin.evaluate` at the waypoints and at
+    ``samples_per_segment`` points on each straight segment between consecutive ones; a
+    sample out of reach or outside a joint range counts as -inf.
+
+    Parameters
+    ----------
+    model : RobotModel
+        The stance's model (``fw.model``).
+    qs : array_like
+        Waypoint configurations, shape (k, n) (rad).
+    samples_per_segment : int
+        Points checked on each segment (>= 1).
+
+    Returns
+    -------
+    float
+        The smallest d* (N), -inf if some sample is out of reach or range.
+
+    Raises
+    ------
+    InputError
+        If ``qs`` is not a (k, n) array with k >= 1.
+
+    Examples
+    --------
     >>> from fws_planner.core.analytic import BallModel
     >>> round(verify_path(BallModel(dim=2), [[-1.0, 0.0], [-1.0, 0.5]]), 6)
     1.68
