@@ -18,7 +18,14 @@ from __future__ import annotations
 
 
 class FwsError(Exception):
-    """Base class of every error fws_planner raises on purpose."""
+    """Base class of every error fws_planner raises on purpose.
+
+    Examples
+    --------
+    >>> from fws_planner import FwsError, InputError
+    >>> issubclass(InputError, FwsError) and issubclass(InputError, ValueError)
+    True
+    """
 
 
 class ParameterError(FwsError, ValueError):
@@ -32,6 +39,12 @@ class ParameterError(FwsError, ValueError):
         The offending value.
     reason:
         Why the value is refused.
+
+    Examples
+    --------
+    >>> e = ParameterError("W", -1.0, "must be > 0")
+    >>> str(e), e.key
+    ('parameter W=-1.0 refused: must be > 0', 'W')
     """
 
     def __init__(self, key: str, value: object, reason: str) -> None:
@@ -42,7 +55,18 @@ class ParameterError(FwsError, ValueError):
 
 
 class InputError(FwsError, ValueError):
-    """An input (a start, goal, stance or message) cannot be used as given."""
+    """An input (a start, goal, stance or message) cannot be used as given.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace, resolve_body
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=3)
+    >>> try:
+    ...     resolve_body(fw, (5.0, 0.0))
+    ... except InputError as e:
+    ...     print(e)
+    body position (5, 0) is out of reach of the left limb (its distance from the left contact must lie in [0, 1] m)
+    """
 
 
 class PlanningError(FwsError):
@@ -52,6 +76,12 @@ class PlanningError(FwsError):
     ----------
     reason:
         A short machine-friendly reason, e.g. ``"goal_infeasible"`` or ``"no_connection"``.
+
+    Examples
+    --------
+    >>> e = PlanningError("no feasible connection at this resolution", "no_connection")
+    >>> e.reason
+    'no_connection'
     """
 
     def __init__(self, message: str, reason: str = "planning_failed") -> None:
