@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import importlib
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from fws_planner.core import margin
 from fws_planner.core.angles import wrap_into
+
+if TYPE_CHECKING:
+    from fws_planner.core.climber import PlanarClimber
 
 _OMPL_SEEDED = False
 
@@ -38,7 +42,7 @@ def _seed_once(seed: int) -> None:
         _OMPL_SEEDED = True
 
 
-def ompl_rrtconnect(model, start: np.ndarray, goal: np.ndarray, resolution: float,
+def ompl_rrtconnect(model: PlanarClimber, start: np.ndarray, goal: np.ndarray, resolution: float,
                     time_limit: float, seed: int) -> tuple[bool, str, float, np.ndarray]:
     """One OMPL RRTConnect query in SO2 x SO2 (one SO2 per periodic axis).
 
@@ -78,7 +82,7 @@ def ompl_rrtconnect(model, start: np.ndarray, goal: np.ndarray, resolution: floa
     space.setLongestValidSegmentFraction(resolution / space.getMaximumExtent())
     ss = og.SimpleSetup(space)
 
-    def valid(state) -> bool:
+    def valid(state: Any) -> bool:  # an ompl.base compound state of SO2 states
         q = wrap_into(model, np.array([state[j].value for j in range(model.dim)]))
         return bool(margin.feasible(model, q))
 

@@ -19,10 +19,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fws_planner.core.angles import nearest_image, wrap_into
+
+if TYPE_CHECKING:
+    from fws_planner.core.climber import PlanarClimber
 
 
 @dataclass(frozen=True)
@@ -45,7 +49,7 @@ class PathMeasures:
     infeasible_samples: int
 
 
-def check_points(model, waypoints: np.ndarray, step: float) -> np.ndarray:
+def check_points(model: PlanarClimber, waypoints: np.ndarray, step: float) -> np.ndarray:
     """The points at which a path is checked.
 
     Parameters
@@ -75,7 +79,7 @@ def check_points(model, waypoints: np.ndarray, step: float) -> np.ndarray:
     return wrap_into(model, path)
 
 
-def measure_path(model, waypoints: np.ndarray, step: float) -> PathMeasures:
+def measure_path(model: PlanarClimber, waypoints: np.ndarray, step: float) -> PathMeasures:
     """Body travel, minimum d* and infeasible samples of a path at its check points.
 
     Parameters

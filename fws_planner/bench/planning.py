@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from fws_planner.core.robot import FEASIBLE
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.exceptions import PlanningError
 
+if TYPE_CHECKING:
+    from fws_planner.core.climber import PlanarClimber
+
 #: The FW planner's weights, in the order they run.
 FW_WEIGHTS = ("distance", "margin")
 #: Returned paths are re-checked this many times per finest cell side.
@@ -45,7 +48,7 @@ class Pair:
     kind: str
 
 
-def choose_pairs(model, ref: Reference, count: int, disconnected: int,
+def choose_pairs(model: PlanarClimber, ref: Reference, count: int, disconnected: int,
                  rng: np.random.Generator) -> list[Pair]:
     """Random start/goal pairs among feasible configurations.
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,13 +24,17 @@ from fws_planner.core import margin
 from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
 from fws_planner.core.tree import linear_index
 
+if TYPE_CHECKING:
+    from fws_planner.core.climber import PlanarClimber
+    from fws_planner.core.tree import ForceWorkspace
+
 #: The reference grid has this many points per finest cell and axis.
 REFERENCE_FACTOR = 4
 #: Reference points evaluated per numpy call (bounds the memory of the closed form).
 CHUNK = 1 << 17
 
 
-def grid_points(model, per_axis: int) -> np.ndarray:
+def grid_points(model: PlanarClimber, per_axis: int) -> np.ndarray:
     """Centres of a uniform grid of ``per_axis`` cells per axis over the model's box.
 
     Parameters
@@ -51,14 +56,15 @@ def grid_points(model, per_axis: int) -> np.ndarray:
     return np.stack(mesh, axis=-1).reshape(-1, model.dim)
 
 
-def grid_keys(model, q: np.ndarray, per_axis: int) -> np.ndarray:
+def grid_keys(model: PlanarClimber, q: np.ndarray, per_axis: int) -> np.ndarray:
     """Row-major index (as in :func:`grid_points`) of the grid cell containing each q (rad)."""
     idx = np.floor((q - model.lower) / (model.upper - model.lower) * per_axis).astype(np.int64)
     return linear_index(np.clip(idx, 0, per_axis - 1), per_axis)
 
 
-def feasible_chunked(model, q: np.ndarray) -> np.ndarray:
-    """:func:`margin.feasible` at q (M, n) in chunks of :data:`CHUNK` points (bounded memory)."""
+def feasible_chunked(model: PlanarClimber, q: np.ndarray) -> np.ndarray:
+    """:func:`margin.feasible` at q (M, n) (rad) in chunks of :data:`CHUNK` points (bounded
+    memory)."""
     out = np.empty(q.shape[0], dtype=bool)
     for s in range(0, q.shape[0], CHUNK):
         out[s:s + CHUNK] = margin.feasible(model, q[s:s + CHUNK])
@@ -87,7 +93,7 @@ class Reference:
     point_area: float
 
 
-def reference_grid(model, depth: int, factor: int = REFERENCE_FACTOR) -> Reference:
+def reference_grid(model: PlanarClimber, depth: int, factor: int = REFERENCE_FACTOR) -> Reference:
     """Reference grid ``factor`` times finer than the finest cells of ``depth``."""
     per_axis = factor * (1 << depth)
     pts = grid_points(model, per_axis)
@@ -149,7 +155,7 @@ def periodic_components(mask: np.ndarray, periodic: Sequence[bool]) -> np.ndarra
     return out
 
 
-def reference_components(model, ref: Reference) -> np.ndarray:
+def reference_components(model: PlanarClimber, ref: Reference) -> np.ndarray:
     """:func:`periodic_components` of the feasible reference points, (M,) like ``ref``."""
     shape = (ref.per_axis,) * model.dim
     return periodic_components(ref.feasible.reshape(shape), model.periodic).reshape(-1)
@@ -191,14 +197,15 @@ def _accuracy(cell_of_point: np.ndarray, label_of_cell: np.ndarray, ref: Referen
                     float(n_all[uniform].sum()) * ref.point_area)
 
 
-def tree_accuracy(fw, ref: Reference) -> Accuracy:
+def tree_accuracy(fw: ForceWorkspace, ref: Reference) -> Accuracy:
     """Accuracy of an FW's leaf labels against the reference."""
     leaf = np.concatenate([fw.locate(ref.points[s:s + CHUNK])
                            for s in range(0, ref.points.shape[0], CHUNK)])
     return _accuracy(leaf, fw.label, ref)
 
 
-def grid_accuracy(model, per_axis: int, feasible: np.ndarray, ref: Reference) -> Accuracy:
+def grid_accuracy(model: PlanarClimber, per_axis: int, feasible: np.ndarray,
+                  ref: Reference) -> Accuracy:
     """Accuracy of grid labels (each of the ``per_axis``^n grid cells labelled by its
     centre point, ``feasible`` in :func:`grid_points` order)."""
     labels = np.where(feasible, FEASIBLE, INFEASIBLE).astype(np.int8)

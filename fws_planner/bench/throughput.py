@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,8 +22,11 @@ from fws_planner.bench.results import ThroughputRow
 from fws_planner.bench.timing import timed
 from fws_planner.core import margin
 
+if TYPE_CHECKING:
+    from fws_planner.core.climber import PlanarClimber
 
-def reachable_samples(model, count: int, rng: np.random.Generator) -> np.ndarray:
+
+def reachable_samples(model: PlanarClimber, count: int, rng: np.random.Generator) -> np.ndarray:
     """``count`` uniformly random configurations (rad) inside the kinematic workspace,
     (count, n)."""
     out: list[np.ndarray] = []

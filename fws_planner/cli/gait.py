@@ -7,6 +7,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 from fws_planner.cli.plan import allow_negative_pairs
 from fws_planner.exceptions import InputError, ParameterError
@@ -14,7 +15,7 @@ from fws_planner.planning.gait import DEFAULT_FOOTHOLD_SPACING
 from fws_planner.planning.planner import DEFAULT_SPACING, WEIGHTS
 
 
-def add_parser(sub) -> None:
+def add_parser(sub: argparse._SubParsersAction) -> None:
     from fws_planner.cli.parser import add_robot_args
 
     p = sub.add_parser("gait", help="plan a climb across stances (JSON, figure)")
@@ -39,7 +40,7 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
-def json_safe(value):
+def json_safe(value: Any) -> Any:
     """Non-finite floats become None (JSON has no NaN), recursively."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None

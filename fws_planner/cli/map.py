@@ -11,7 +11,7 @@ from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.tree import build_force_workspace
 
 
-def add_parser(sub) -> None:
+def add_parser(sub: argparse._SubParsersAction) -> None:
     from fws_planner.cli.parser import add_robot_args
 
     p = sub.add_parser("map", help="build a force workspace (JSON cells, figure)")

@@ -12,12 +12,19 @@ import math
 import re
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from fws_planner.exceptions import InputError, ParameterError
 from fws_planner.planning.planner import DEFAULT_SPACING, WEIGHTS
 
+if TYPE_CHECKING:
+    import numpy as np
 
-def add_parser(sub) -> None:
+    from fws_planner.core.tree import ForceWorkspace
+    from fws_planner.planning.planner import PlannedPath
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
     from fws_planner.cli.parser import add_robot_args
 
     p = sub.add_parser("plan", help="plan a path inside one force workspace (JSON, figure)")
@@ -80,8 +87,10 @@ def number(text: str, key: str, positive: bool = False) -> float:
     return v
 
 
-def endpoint(fw, args, which: str, elbow: str):
-    """The configuration of the start or goal given by --<which>-body or --<which>-q."""
+def endpoint(fw: ForceWorkspace, args: argparse.Namespace, which: str,
+             elbow: str) -> np.ndarray | tuple[float, float]:
+    """The configuration (rad) of the start or goal given by --<which>-body (m) or
+    --<which>-q (rad)."""
     from fws_planner.planning.planner import resolve_body
 
     body, q = getattr(args, f"{which}_body"), getattr(args, f"{which}_q")
@@ -137,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def plan_document(fw, path) -> dict:
+def plan_document(fw: ForceWorkspace, path: PlannedPath) -> dict[str, Any]:
     """The JSON document of ``fws plan``."""
     doc = path.to_dict()
     doc["stats"] = {**doc["stats"], "fw_seconds": fw.stats.seconds,

@@ -22,7 +22,7 @@ from fws_planner.exceptions import InputError
 MAX_MULTIPLES = 12
 
 
-def add_parser(sub) -> None:
+def add_parser(sub: argparse._SubParsersAction) -> None:
     from fws_planner.cli.parser import add_robot_args
     from fws_planner.design.measures import CHART_MEASURES, DESIGN_KEYS
 

@@ -16,17 +16,21 @@ True
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fws_planner.core.robot import BIND_KINEMATIC, FEASIBLE, INFEASIBLE
+
+if TYPE_CHECKING:
+    from fws_planner.core.tree import ForceWorkspace
 
 #: Display categories: the four colours of the figures.
 OUT_OF_REACH, OBSTACLE, FREE, UNRESOLVED = 0, 1, 2, 3
 CATEGORY_NAMES = ("out of reach", "constraint obstacle", "feasible", "mixed")
 
 
-def leaf_categories(fw) -> np.ndarray:
+def leaf_categories(fw: ForceWorkspace) -> np.ndarray:
     """Per leaf: OUT_OF_REACH, OBSTACLE, FREE or UNRESOLVED."""
     cat = np.full(fw.n_leaves, UNRESOLVED, dtype=np.int8)
     cat[fw.label == FEASIBLE] = FREE
@@ -75,8 +79,8 @@ class BodyMap:
         return float((self.category == category).sum()) * self.resolution**2
 
 
-def body_map(fw, resolution: float = 0.005, elbow: str = "down", y_offset: float = 0.0,
-             x_offset: float = 0.0) -> BodyMap:
+def body_map(fw: ForceWorkspace, resolution: float = 0.005, elbow: str = "down",
+             y_offset: float = 0.0, x_offset: float = 0.0) -> BodyMap:
     """The FW of a climber stance as a raster over body positions (one sheet of the left limb).
 
     The raster covers the disc limb 1 can reach, |X - C_L| <= a + b; each cell takes the

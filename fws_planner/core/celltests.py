@@ -35,6 +35,7 @@ empties every configuration's interval. Otherwise it is mixed.
 from __future__ import annotations
 
 import itertools
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.optimize
@@ -42,6 +43,9 @@ import scipy.optimize
 from fws_planner.core import margin
 from fws_planner.core.interval import SLACK, Interval
 from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
+
+if TYPE_CHECKING:
+    from fws_planner.core.robot import RobotModel
 
 FORCE_TESTS = ("default", "paper")
 
@@ -51,13 +55,13 @@ def _label(lo_pos: np.ndarray, hi_neg: np.ndarray) -> np.ndarray:
     return np.where(lo_pos, FEASIBLE, np.where(hi_neg, INFEASIBLE, MIXED)).astype(np.int8)
 
 
-def kinematic_test(model, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Labels from the model's enclosure of its signed reach over each box."""
+def kinematic_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Labels from the model's enclosure of its signed reach (m) over each box."""
     r: Interval = model.reach_box(lo, hi)
     return _label(r.lo > 0.0, r.hi < 0.0)
 
 
-def joint_test(model, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def joint_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Labels from the model's joint-range bounds over each box."""
     return model.joint_box(lo, hi)
 
@@ -66,7 +70,7 @@ def _tol(x: np.ndarray) -> np.ndarray:
     return SLACK * (1.0 + np.abs(x))
 
 
-def force_test(model, lo: np.ndarray, hi: np.ndarray, split: int = 1) -> np.ndarray:
+def force_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray, split: int = 1) -> np.ndarray:
     """Rigorous force test (see the module docstring). Boxes must be kinematically feasible.
 
     With ``split = k > 1`` each box is cut into k^n sub-boxes that are bounded separately:
@@ -140,7 +144,8 @@ def _decide(G: Interval, R: Interval, ratio: Interval) -> np.ndarray:
     return _label(feas & ~infeas, infeas)
 
 
-def force_test_paper(model, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, int]:
+def force_test_paper(model: RobotModel, lo: np.ndarray,
+                     hi: np.ndarray) -> tuple[np.ndarray, int]:
     """The paper's test: centre LP (HiGHS), then L-BFGS-B on the closed-form d* over the box.
 
     Returns (labels, number of d* evaluations: LPs plus optimiser function calls).

@@ -18,6 +18,7 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,8 +76,11 @@ class PlanarClimber:
         """Stable identifier of robot parameters, load and pose (for caches)."""
         return f"climber-{self.params.key()}-P{self.pose}"
 
-    def points(self, q):
-        """(J1, X2, J3) for q (..., 2) arrays, or for (q1, q2) Intervals."""
+    def points(
+        self, q: np.ndarray | tuple[kin.Value, kin.Value]
+    ) -> tuple[kin.Vec, kin.Vec, kin.Vec]:
+        """(J1, X2, J3) (m, stance frame) for q (..., 2) arrays (rad), or for (q1, q2)
+        Intervals (or Duals)."""
         p = self.params
         q1, q2 = (q[..., 0], q[..., 1]) if isinstance(q, np.ndarray) else q
         J1, X2 = kin.limb1_points(q1, q2, p.a, p.b)
@@ -91,7 +95,8 @@ class PlanarClimber:
         return np.stack(X2, axis=-1)
 
     def ik_body(self, X: np.ndarray, elbow: str = "down") -> np.ndarray:
-        """(q1, q2) of a body position X (..., 2) in the stance frame; NaN if out of reach."""
+        """(q1, q2) (rad) of a body position X (..., 2) (m) in the stance frame; NaN if out of
+        reach."""
         return kin.ik_limb1(X, self.params.a, self.params.b, elbow)
 
     # ----------------------------------------------------------------- kinematic test
@@ -136,7 +141,9 @@ class PlanarClimber:
                            np.where(ok, np.minimum(lip.hi, g_hi), lip.hi))
 
     # ----------------------------------------------------------------- joint ranges
-    def _joint_angles(self, q):
+    def _joint_angles(
+        self, q: np.ndarray | tuple[kin.Value, kin.Value]
+    ) -> tuple[kin.Value, kin.Value, kin.Value]:
         J1, X2, J3 = self.points(q)
         q1, q2 = (q[..., 0], q[..., 1]) if isinstance(q, np.ndarray) else q
         return kin.joint_angles(q1, q2, J1, X2, J3, self.contact_right)
@@ -154,7 +161,7 @@ class PlanarClimber:
         return ok
 
     def joint_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """Exact interval for joint 1 (q2 - q1); interval-arithmetic enclosures for joints
+        """Exact interval (rad) for joint 1 (q2 - q1); interval-arithmetic enclosures for joints
         2 and 3 (angles of interval vectors, bounded at the corners of their boxes)."""
         p = self.params
         n = lo.shape[0]
@@ -173,7 +180,9 @@ class PlanarClimber:
         return label
 
     # ----------------------------------------------------------------- force rows
-    def _rows(self, J1, X2, J3):
+    def _rows(
+        self, J1: kin.Vec, X2: kin.Vec, J3: kin.Vec
+    ) -> tuple[list[kin.Value], list[kin.Value]]:
         p = self.params
         return statics.closed_form_rows(
             J1, X2, J3, p.L, p.h, p.force, p.mu_left, p.mu_right, p.tau_min, p.tau_max
@@ -193,7 +202,7 @@ class PlanarClimber:
             G, R = self._rows(*self.points(box))
         n = lo.shape[0]
 
-        def stack(items):
+        def stack(items: Sequence[kin.Value]) -> iv.Interval:
             los, his = [], []
             for x in items:
                 x = x if isinstance(x, iv.Interval) else iv.Interval.point(x)
@@ -230,8 +239,10 @@ class PlanarClimber:
         return iv.Interval(np.stack(los, -1), np.stack(his, -1))
 
     # ----------------------------------------------------------------- reference route
-    def statics_matrices(self, q: np.ndarray):
-        """A (3, 4), rhs (3,), H (10, 4), k (10,) at one configuration q (2,)."""
+    def statics_matrices(
+        self, q: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A (3, 4), rhs (3,), H (10, 4), k (10,) at one configuration q (2,) (rad)."""
         p = self.params
         J1, X2, J3 = (tuple(float(v) for v in pt) for pt in self.points(np.asarray(q, float)))
         A, rhs = statics.equilibrium(X2, self.contact_right, p.force)

@@ -20,11 +20,19 @@ Example
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Union
+
 import numpy as np
 
 from fws_planner.core import interval as iv
 
+if TYPE_CHECKING:
+    from fws_planner.core.dual import Dual
+
 Vec = tuple  # (x, y) of arrays or Intervals
+#: An operand of the formulas: a number or array, an Interval (enclosures) or a Dual
+#: (forward-mode derivatives, possibly of Intervals).
+Value = Union[np.ndarray, iv.Interval, "Dual", float]
 
 #: sigma of the knee of limb 2 for each pose P: P = 1 elbow-down (clockwise of X2 -> C_R).
 POSE_SIGMA = {1: -1.0, 2: 1.0}
@@ -32,15 +40,16 @@ POSE_SIGMA = {1: -1.0, 2: 1.0}
 ELBOW_SIGMA = {"down": -1.0, "up": 1.0}
 
 
-def limb1_points(q1, q2, a: float, b: float) -> tuple[Vec, Vec]:
-    """Knee J1 and body X2 of limb 1 from the absolute link angles q1, q2 (rad)."""
+def limb1_points(q1: Value, q2: Value, a: float, b: float) -> tuple[Vec, Vec]:
+    """Knee J1 and body X2 (m) of limb 1 from the absolute link angles q1, q2 (rad); link
+    lengths a, b (m)."""
     J1 = (a * iv.cos(q1), a * iv.sin(q1))
     X2 = (J1[0] + b * iv.cos(q2), J1[1] + b * iv.sin(q2))
     return J1, X2
 
 
 def knee_of_two_link(base: Vec, tip: Vec, l_base: float, l_tip: float, sigma: float) -> Vec:
-    """Knee K of a two-link chain with |K - base| = l_base and |tip - K| = l_tip.
+    """Knee K of a two-link chain with |K - base| = l_base and |tip - K| = l_tip (m).
 
     ``sigma = -1`` puts K clockwise of the direction base -> tip, ``+1`` counter-clockwise.
     Uses K = base + alpha D + sigma beta D_perp with D = tip - base, written so that each
@@ -59,7 +68,7 @@ def knee_of_two_link(base: Vec, tip: Vec, l_base: float, l_tip: float, sigma: fl
 
 
 def limb2_knee(X2: Vec, C_R: Vec, a: float, b: float, sigma: float) -> Vec:
-    """Knee J3 of limb 2 (X2 --b--> J3 --a--> C_R); sigma from :data:`POSE_SIGMA`.
+    """Knee J3 of limb 2 (X2 --b--> J3 --a--> C_R, all in m); sigma from :data:`POSE_SIGMA`.
 
     J3 is clockwise of X2 -> C_R for sigma = -1 (elbow-down when X2 is left of C_R).
     Written through angles, J3 = C_R - a u(psi) with psi = phi - sigma gamma, phi the
@@ -71,7 +80,7 @@ def limb2_knee(X2: Vec, C_R: Vec, a: float, b: float, sigma: float) -> Vec:
     return (C_R[0] - a * iv.cos(psi), C_R[1] - a * iv.sin(psi))
 
 
-def limb2_link_a_angle(X2: Vec, C_R: Vec, a: float, b: float, sigma: float):
+def limb2_link_a_angle(X2: Vec, C_R: Vec, a: float, b: float, sigma: float) -> Value:
     """Angle psi (rad) of the vector C_R - J3 (limb 2's link a, pointing at the wall)."""
     Dx, Dy = C_R[0] - X2[0], C_R[1] - X2[1]
     phi = iv.angle(Dx, Dy)
@@ -81,14 +90,14 @@ def limb2_link_a_angle(X2: Vec, C_R: Vec, a: float, b: float, sigma: float):
     return phi - sigma * gamma
 
 
-def reach_margin(X2: Vec, C_R: Vec, a: float, b: float):
+def reach_margin(X2: Vec, C_R: Vec, a: float, b: float) -> np.ndarray:
     """Signed distance (m) from X2 to the annulus limb 2 can reach: > 0 inside."""
     d = np.hypot(C_R[0] - X2[0], C_R[1] - X2[1])
     return np.minimum(d - abs(a - b), (a + b) - d)
 
 
 def ik_limb1(X: np.ndarray, a: float, b: float, elbow: str = "down") -> np.ndarray:
-    """Joint coordinates (q1, q2) that put the body at ``X`` (..., 2) with the left elbow
+    """Joint coordinates (q1, q2) (rad) that put the body at ``X`` (..., 2) (m) with the left elbow
     ``"down"`` (knee clockwise of C_L -> X) or ``"up"``. NaN where X is out of reach.
 
     >>> import numpy as np
@@ -108,7 +117,8 @@ def ik_limb1(X: np.ndarray, a: float, b: float, elbow: str = "down") -> np.ndarr
     return np.where(ok[..., None], q, np.nan)
 
 
-def joint_angles(q1, q2, J1: Vec, X2: Vec, J3: Vec, C_R: Vec):
+def joint_angles(q1: Value, q2: Value, J1: Vec, X2: Vec, J3: Vec,
+                 C_R: Vec) -> tuple[Value, Value, Value]:
     """Relative joint angles (rad), unwrapped: knee 1, body joint 2, knee 3.
 
     theta1 = q2 - q1 (link b of limb 1 relative to link a), theta2 = angle(J3 - X2) - q2

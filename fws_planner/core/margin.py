@@ -30,10 +30,14 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.optimize
 import scipy.sparse
+
+if TYPE_CHECKING:
+    from fws_planner.core.robot import RobotModel
 
 #: |G_k| below this (N per N) counts as zero: the row does not depend on lam.
 G_EPS = 1e-12
@@ -57,7 +61,7 @@ class MarginResult:
 
 
 def d_star_closed_form(G: np.ndarray, R: np.ndarray) -> MarginResult:
-    """Vectorised d* for a one-dimensional null space; G, R of shape (..., K)."""
+    """Vectorised d* (N) for a one-dimensional null space; G, R of shape (..., K)."""
     G = np.asarray(G, dtype=float)
     R = np.asarray(R, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -90,7 +94,7 @@ def _lp_data(g: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def d_star_clarabel(g: np.ndarray, r: np.ndarray) -> float:
-    """d* by the Chebyshev-centre LP with clarabel; g (K, k), r (K,). -inf if infeasible.
+    """d* (N) by the Chebyshev-centre LP with clarabel; g (K, k), r (K,). -inf if infeasible.
 
     The reference route (one solve a configuration): clarabel is imported here, so that
     building an FW or running the node never loads it (it has no rosdep key).
@@ -119,7 +123,7 @@ def d_star_clarabel(g: np.ndarray, r: np.ndarray) -> float:
 
 
 def d_star_highs(g: np.ndarray, r: np.ndarray) -> float:
-    """d* by the same LP with scipy's HiGHS; -inf if infeasible, inf if unbounded."""
+    """d* (N) by the same LP with scipy's HiGHS; -inf if infeasible, inf if unbounded."""
     M, b = _lp_data(g, r)
     nv = M.shape[1]
     c = np.zeros(nv)
@@ -135,7 +139,8 @@ def d_star_highs(g: np.ndarray, r: np.ndarray) -> float:
 
 
 def feasible_by_force_lp(A: np.ndarray, rhs: np.ndarray, H: np.ndarray, k: np.ndarray) -> bool:
-    """Plain feasibility LP over the contact forces: is there c with A c = rhs, H c <= k?"""
+    """Plain feasibility LP over the contact forces c (N): is there c with A c = rhs,
+    H c <= k?"""
     res = scipy.optimize.linprog(
         np.zeros(A.shape[1]), A_ub=H, b_ub=k, A_eq=A, b_eq=rhs,
         bounds=[(None, None)] * A.shape[1], method="highs",
@@ -143,8 +148,9 @@ def feasible_by_force_lp(A: np.ndarray, rhs: np.ndarray, H: np.ndarray, k: np.nd
     return res.status == 0
 
 
-def evaluate(model, q: np.ndarray) -> MarginResult:
-    """Closed-form margin of ``model`` at configurations q (..., n); NaN out of reach."""
+def evaluate(model: RobotModel, q: np.ndarray) -> MarginResult:
+    """Closed-form margin (N) of ``model`` at configurations q (..., n) (rad); NaN out of
+    reach."""
     q = np.asarray(q, dtype=float)
     G, R = model.rows(q)
     res = d_star_closed_form(G, R)
@@ -153,8 +159,8 @@ def evaluate(model, q: np.ndarray) -> MarginResult:
     return MarginResult(d, res.lam, res.upper_row, res.lower_row)
 
 
-def feasible(model, q: np.ndarray) -> np.ndarray:
-    """True where q is reachable, inside its joint ranges and has d* > 0."""
+def feasible(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """True where q (..., n) (rad) is reachable, inside its joint ranges and has d* > 0."""
     q = np.asarray(q, dtype=float)
     d = evaluate(model, q).d_star
     with np.errstate(invalid="ignore"):

@@ -85,7 +85,7 @@ class RobotModel(Protocol):
         ...
 
     def reach_box(self, lo: np.ndarray, hi: np.ndarray) -> Interval:
-        """Enclosure of :meth:`reach` over boxes ``[lo, hi]`` of shape (M, n)."""
+        """Enclosure of :meth:`reach` (m) over boxes ``[lo, hi]`` of shape (M, n) (rad)."""
         ...
 
     def joint_ok(self, q: np.ndarray) -> np.ndarray:
@@ -93,21 +93,21 @@ class RobotModel(Protocol):
         ...
 
     def joint_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """Label (INFEASIBLE/FEASIBLE/MIXED) of the joint-range test over boxes (M, n)."""
+        """Label (INFEASIBLE/FEASIBLE/MIXED) of the joint-range test over boxes (M, n) (rad)."""
         ...
 
     def rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Force rows (G, R) at configurations ``q`` (..., n): two arrays (..., K).
+        """Force rows (G, R) at configurations ``q`` (..., n) (rad): two arrays (..., K).
 
         Only meaningful where :meth:`reach` > 0.
         """
         ...
 
     def rows_box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[Interval, Interval]:
-        """Enclosures of G and R over boxes (M, n) lying inside the kinematic workspace."""
+        """Enclosures of G and R over boxes (M, n) (rad) inside the kinematic workspace."""
         ...
 
     def lp_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Reference route: rows (K, k) and right-hand sides (K,) at one configuration,
+        """Reference route: rows (K, k) and right-hand sides (K,) at one configuration (rad),
         derived independently (e.g. from the equilibrium matrix by pinv / null_space)."""
         ...

@@ -28,9 +28,15 @@ Both accept numpy arrays and (closed form only) :class:`~fws_planner.core.interv
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg
+
+if TYPE_CHECKING:
+    from fws_planner.core.kinematics import Value, Vec
 
 #: Names of the ten force rows, in order.
 ROW_NAMES = (
@@ -41,13 +47,15 @@ ROW_NAMES = (
 _S2 = 1.0 / math.sqrt(2.0)
 
 
-def cross(ax, ay, bx, by):
+def cross(ax: Value, ay: Value, bx: Value, by: Value) -> Value:
     """z-component of the planar cross product a x b."""
     return ax * by - ay * bx
 
 
-def equilibrium(X2, C_R, force) -> tuple[np.ndarray, np.ndarray]:
-    """A (3, 4) and right-hand side -F (3,) at one configuration (body at X2, floats)."""
+def equilibrium(X2: Sequence[float], C_R: Sequence[float],
+                force: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """A (3, 4) and right-hand side -F (3,) at one configuration (body at X2, floats, m;
+    F = (Fx, Fy, Mz) in N, N, N m)."""
     rL = (-X2[0], -X2[1])
     rR = (C_R[0] - X2[0], C_R[1] - X2[1])
     A = np.array([
@@ -58,8 +66,9 @@ def equilibrium(X2, C_R, force) -> tuple[np.ndarray, np.ndarray]:
     return A, -np.asarray(force, dtype=float)
 
 
-def torque_matrix(J1, X2, J3, C_R) -> np.ndarray:
-    """T (3, 4) with tau = T c (N m), one configuration."""
+def torque_matrix(J1: Sequence[float], X2: Sequence[float], J3: Sequence[float],
+                  C_R: Sequence[float]) -> np.ndarray:
+    """T (3, 4) with tau = T c (N m), one configuration (points J1, X2, J3, C_R in m)."""
     m1 = (-J1[0], -J1[1])
     m2 = (-X2[0], -X2[1])
     m3 = (C_R[0] - J3[0], C_R[1] - J3[1])
@@ -70,8 +79,10 @@ def torque_matrix(J1, X2, J3, C_R) -> np.ndarray:
     ])
 
 
-def constraint_matrix(T: np.ndarray, mu_left: float, mu_right: float, tau_min, tau_max):
-    """H (10, 4), k (10,) with H c <= k, rows in the order of :data:`ROW_NAMES`."""
+def constraint_matrix(T: np.ndarray, mu_left: float, mu_right: float, tau_min: Sequence[float],
+                      tau_max: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """H (10, 4), k (10,) with H c <= k, rows in the order of :data:`ROW_NAMES`; torque
+    limits ``tau_min``, ``tau_max`` per joint (N m)."""
     H = np.zeros((10, 4))
     k = np.zeros(10)
     H[0] = (-mu_left, 1.0, 0.0, 0.0)    # fLy - mu_L fLx <= 0
@@ -86,7 +97,8 @@ def constraint_matrix(T: np.ndarray, mu_left: float, mu_right: float, tau_min, t
     return H, k
 
 
-def reference_rows(A, rhs, H, k) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def reference_rows(A: np.ndarray, rhs: np.ndarray, H: np.ndarray,
+                   k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Rows g (10, dim null) and r (10,) of H c <= k with c = c0 + N lam.
 
     Returns (g, r, c0, N): c0 = pinv(A) rhs (minimum norm), N = orthonormal null basis.
@@ -103,16 +115,19 @@ def squeeze_frame(L: float, h: float) -> tuple[tuple[float, float], tuple[float,
     return e, (-e[1], e[0]), ell
 
 
-def transverse_force(X2, L: float, h: float, force):
-    """t (N): fL's component along e_perp, fixed by the moment balance about X2."""
+def transverse_force(X2: Vec, L: float, h: float, force: Sequence[float]) -> Value:
+    """t (N): fL's component along e_perp, fixed by the moment balance about X2 (m)."""
     _, _, ell = squeeze_frame(L, h)
     Fx, Fy, Mz = force
     Dx, Dy = L - X2[0], h - X2[1]
     return (Mz - (Dx * Fy - Dy * Fx)) * (1.0 / ell)
 
 
-def closed_form_rows(J1, X2, J3, L, h, force, mu_left, mu_right, tau_min, tau_max):
-    """The ten rows (G, R) of G lam <= R, as lists of arrays or Intervals.
+def closed_form_rows(J1: Vec, X2: Vec, J3: Vec, L: float, h: float, force: Sequence[float],
+                     mu_left: float, mu_right: float, tau_min: Sequence[float],
+                     tau_max: Sequence[float]) -> tuple[list[Value], list[Value]]:
+    """The ten rows (G, R) of G lam <= R, as lists of arrays or Intervals (points J1, X2,
+    J3 and L, h in m; load in N, N m; torque limits in N m).
 
     lam is the coordinate along the orthonormal null vector (e, -e)/sqrt(2), so that
     fL = t e_perp + lam e / sqrt(2) and fR = -F - fL.
@@ -120,15 +135,15 @@ def closed_form_rows(J1, X2, J3, L, h, force, mu_left, mu_right, tau_min, tau_ma
     e, ep, _ = squeeze_frame(L, h)
     Fx, Fy, _ = force
     t = transverse_force(X2, L, h, force)
-    G: list = []
-    R: list = []
+    G: list[Value] = []
+    R: list[Value] = []
 
-    def left(hx, hy, k):
+    def left(hx: Value, hy: Value, k: float) -> None:
         # h . fL <= k with fL = t ep + lam e/sqrt2
         G.append((hx * e[0] + hy * e[1]) * _S2)
         R.append(k - t * (hx * ep[0] + hy * ep[1]))
 
-    def right(hx, hy, k):
+    def right(hx: Value, hy: Value, k: float) -> None:
         # h . fR <= k with fR = -F - t ep - lam e/sqrt2
         G.append(-(hx * e[0] + hy * e[1]) * _S2)
         R.append(k + (hx * Fx + hy * Fy) + t * (hx * ep[0] + hy * ep[1]))
@@ -145,8 +160,9 @@ def closed_form_rows(J1, X2, J3, L, h, force, mu_left, mu_right, tau_min, tau_ma
     return G, R
 
 
-def contact_forces(X2, lam, L, h, force):
-    """Wall forces (fL, fR) as (..., 2) arrays at squeeze lam (N), closed form."""
+def contact_forces(X2: Vec, lam: np.ndarray, L: float, h: float,
+                   force: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Wall forces (fL, fR) (N) as (..., 2) arrays at squeeze lam (N), closed form."""
     e, ep, _ = squeeze_frame(L, h)
     t = transverse_force(X2, L, h, force)
     fL = np.stack([t * ep[0] + lam * e[0] * _S2, t * ep[1] + lam * e[1] * _S2], axis=-1)
@@ -154,16 +170,18 @@ def contact_forces(X2, lam, L, h, force):
     return fL, fR
 
 
-def torques(J1, X2, J3, fL, fR, L, h) -> np.ndarray:
-    """Joint torques (..., 3) (N m) from the wall forces."""
+def torques(J1: Vec, X2: Vec, J3: Vec, fL: np.ndarray, fR: np.ndarray, L: float,
+            h: float) -> np.ndarray:
+    """Joint torques (..., 3) (N m) from the wall forces (N)."""
     t1 = cross(-J1[0], -J1[1], fL[..., 0], fL[..., 1])
     t2 = cross(-X2[0], -X2[1], fL[..., 0], fL[..., 1])
     t3 = cross(L - J3[0], h - J3[1], fR[..., 0], fR[..., 1])
     return np.stack([t1, t2, t3], axis=-1)
 
 
-def friction_ratios(fL, fR) -> np.ndarray:
-    """Tangential / normal force at (left, right) contact (..., 2); inf if not pushing."""
+def friction_ratios(fL: np.ndarray, fR: np.ndarray) -> np.ndarray:
+    """Tangential / normal force at (left, right) contact (..., 2) from the wall forces fL, fR
+    (N); inf if not pushing."""
     with np.errstate(divide="ignore", invalid="ignore"):
         left = np.where(fL[..., 0] > 0, np.abs(fL[..., 1]) / fL[..., 0], np.inf)
         right = np.where(fR[..., 0] < 0, np.abs(fR[..., 1]) / -fR[..., 0], np.inf)

@@ -28,7 +28,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -45,6 +45,9 @@ from fws_planner.core.robot import (
     MIXED,
 )
 from fws_planner.exceptions import ParameterError
+
+if TYPE_CHECKING:
+    from fws_planner.core.robot import RobotModel
 
 #: Deepest tree accepted (2^(n*depth) finest cells).
 MAX_DEPTH = 12
@@ -146,7 +149,7 @@ class ForceWorkspace:
 
     # ----------------------------------------------------------------- point location
     def locate(self, q: np.ndarray) -> np.ndarray:
-        """Leaf index of each configuration q (..., n); angles are wrapped into the box."""
+        """Leaf index of each configuration q (..., n) (rad); angles are wrapped into the box."""
         q = np.asarray(q, dtype=float)
         shape = q.shape[:-1]
         q = wrap_into(self.model, q.reshape(-1, self.model.dim))
@@ -170,7 +173,7 @@ class ForceWorkspace:
                 f"infeasible={c[INFEASIBLE]}, mixed={c[MIXED]})")
 
     def label_at(self, q: np.ndarray) -> np.ndarray:
-        """Label of the leaf containing each q (..., n)."""
+        """Label of the leaf containing each q (..., n) (rad)."""
         return self.label[self.locate(q)]
 
     def derived(self, name: str, build: Callable[[ForceWorkspace], _T]) -> _T:
@@ -262,7 +265,7 @@ class ForceWorkspace:
         return float(vol[self.label == label].sum())
 
 
-def binding_name(model, code: int) -> str | None:
+def binding_name(model: RobotModel, code: int) -> str | None:
     if code == BIND_KINEMATIC:
         return "kinematic"
     if code == BIND_JOINT:
@@ -317,7 +320,7 @@ def linear_index(idx: np.ndarray, m: int) -> np.ndarray:
     return key
 
 
-def pick_binding(model, upper_row: np.ndarray, lower_row: np.ndarray) -> np.ndarray:
+def pick_binding(model: RobotModel, upper_row: np.ndarray, lower_row: np.ndarray) -> np.ndarray:
     """One row per pair: the actuator member of a binding pair if there is one, else the
     upper row (or the lower one where there is no upper). Obstacle A of the paper (actuator
     1 against left-wall friction) is then attributed to ``actuator_1``."""
@@ -330,8 +333,9 @@ def pick_binding(model, upper_row: np.ndarray, lower_row: np.ndarray) -> np.ndar
     return choice.astype(np.int16)
 
 
-def centre_margins(model, centres: np.ndarray):
-    """d*, binding rows and binding code at leaf centres, all vectorised."""
+def centre_margins(model: RobotModel,
+                   centres: np.ndarray) -> tuple[margin.MarginResult, np.ndarray]:
+    """d* (N), binding rows and binding code at leaf centres (rad), all vectorised."""
     res = margin.evaluate(model, centres)
     reach = model.reach(centres)
     joint = model.joint_ok(centres)
@@ -342,7 +346,7 @@ def centre_margins(model, centres: np.ndarray):
 
 
 def build_force_workspace(
-    model,
+    model: RobotModel,
     depth: int = 6,
     test: str = "default",
     merge: bool = False,

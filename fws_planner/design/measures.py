@@ -60,7 +60,7 @@ import math
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.ndimage
@@ -70,6 +70,10 @@ from fws_planner.core.params import ClimberParams, finite_number
 from fws_planner.core.robot import BIND_KINEMATIC, FEASIBLE, INFEASIBLE
 from fws_planner.core.tree import binding_name
 from fws_planner.exceptions import ParameterError
+
+if TYPE_CHECKING:
+    from fws_planner.core.climber import PlanarClimber
+    from fws_planner.core.tree import ForceWorkspace
 
 #: Non-dimensional design keys.
 ND_KEYS = ("i_nd", "i_nd1", "i_nd2", "i_nd3", "a_nd", "b_nd", "ab_nd", "h_nd",
@@ -210,7 +214,7 @@ class DesignMeasures:
         }
 
 
-def obstacle_names(model) -> list[str]:
+def obstacle_names(model: PlanarClimber) -> list[str]:
     """Binding names an obstacle can carry for ``model``: its force rows (and joint_limit)."""
     names = list(dict.fromkeys(model.row_names))
     if getattr(model.params, "joint_min", None) is not None:
@@ -233,7 +237,7 @@ def _structure(connectivity: int) -> np.ndarray:
     return scipy.ndimage.generate_binary_structure(2, connectivity)
 
 
-def leaf_binding_names(fw) -> np.ndarray:
+def leaf_binding_names(fw: ForceWorkspace) -> np.ndarray:
     """Per leaf: the binding name as an object array (None where nothing binds)."""
     codes = np.asarray(fw.binding, dtype=np.int64)
     uniq, inv = np.unique(codes, return_inverse=True)
@@ -241,10 +245,11 @@ def leaf_binding_names(fw) -> np.ndarray:
     return names[inv.reshape(codes.shape)]
 
 
-def measure(fw, resolution: float | None = None, elbow: str = "down",
+def measure(fw: ForceWorkspace, resolution: float | None = None, elbow: str = "down",
             connectivity: int = 1, min_component_area: float | None = None,
             bm: BodyMap | None = None) -> DesignMeasures:
-    """The design measures of ``fw`` (a climber FW), vectorised over the raster.
+    """The design measures of ``fw`` (a climber FW), vectorised over the raster (cells of
+    ``resolution`` m; ``min_component_area`` in m^2).
 
     >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
     >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), depth=5)
@@ -298,10 +303,11 @@ def measure(fw, resolution: float | None = None, elbow: str = "down",
     )
 
 
-def measure_reference(fw, resolution: float | None = None, elbow: str = "down",
+def measure_reference(fw: ForceWorkspace, resolution: float | None = None, elbow: str = "down",
                       connectivity: int = 1,
                       min_component_area: float | None = None) -> DesignMeasures:
-    """The slow, obviously correct route of :func:`measure`: one raster cell at a time.
+    """The slow, obviously correct route of :func:`measure`: one raster cell (``resolution``
+    m) at a time.
 
     Uses the same raster grid as :func:`~fws_planner.core.bodyspace.body_map` (cell centres
     ``-(a + b) + res (k + 1/2)``) but its own inverse kinematics call, point location,
@@ -397,7 +403,8 @@ class ObstacleRegion:
     anchor: tuple[float, float]
 
 
-def obstacle_regions(fw, bm: BodyMap, connectivity: int = 1) -> list[ObstacleRegion]:
+def obstacle_regions(fw: ForceWorkspace, bm: BodyMap,
+                     connectivity: int = 1) -> list[ObstacleRegion]:
     """Connected obstacle regions of one binding constraint each, largest first.
 
     Cells are first grouped by the binding constraint of their leaf, then split into

@@ -37,12 +37,15 @@ import time
 from collections import OrderedDict
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from fws_planner.core.tree import ENGINE_VERSION, ForceWorkspace, TreeStats, build_force_workspace
 from fws_planner.exceptions import ParameterError
+
+if TYPE_CHECKING:
+    from fws_planner.core.robot import RobotModel
 
 log = logging.getLogger(__name__)
 
@@ -81,7 +84,7 @@ class CacheStats:
         return asdict(self)
 
 
-def cache_key(model, depth: int, test: str = "default") -> str:
+def cache_key(model: RobotModel, depth: int, test: str = "default") -> str:
     """The cache key of a FW: ``<model key>|depth=<depth>|test=<test>``."""
     return f"{model.key()}|depth={int(depth)}|test={test}"
 
@@ -154,7 +157,7 @@ class FwCache:
         with self._lock:
             return key in self._mem
 
-    def get_or_build(self, model, depth: int, test: str = "default",
+    def get_or_build(self, model: RobotModel, depth: int, test: str = "default",
                      progress: bool = False) -> tuple[ForceWorkspace, bool]:
         """The FW of ``model`` at ``depth`` with ``test``, and whether it was found (True)
         or had to be built (False)."""
@@ -193,7 +196,8 @@ class FwCache:
         with self._lock:
             self._mem.clear()
 
-    def invalidate(self, model=None, depth: int | None = None, test: str | None = None) -> int:
+    def invalidate(self, model: RobotModel | None = None, depth: int | None = None,
+                   test: str | None = None) -> int:
         """Drop matching FWs from memory and disk (all of them when no argument is given).
 
         Returns the number of memory entries and disk files removed.
@@ -291,7 +295,7 @@ class FwCache:
         except Exception:
             return None
 
-    def _load(self, model, depth: int, test: str, key: str) -> ForceWorkspace | None:
+    def _load(self, model: RobotModel, depth: int, test: str, key: str) -> ForceWorkspace | None:
         path = self.path_for(key)
         if path is None or not path.is_file():
             return None

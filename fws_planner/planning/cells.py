@@ -17,6 +17,8 @@ True
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import networkx as nx
 import numpy as np
 
@@ -25,6 +27,11 @@ from fws_planner.core.robot import FEASIBLE
 from fws_planner.core.tree import linear_index
 from fws_planner.planning import graph as fwgraph
 
+if TYPE_CHECKING:
+    import scipy.sparse
+
+    from fws_planner.core.tree import ForceWorkspace
+
 #: Dense raster for point location when it has at most this many finest cells.
 RASTER_LIMIT = 1 << 18
 
@@ -32,7 +39,7 @@ RASTER_LIMIT = 1 << 18
 class PlannerCells:
     """Per-FW helpers for the planner: fast leaf lookup of points, finest side."""
 
-    def __init__(self, fw) -> None:
+    def __init__(self, fw: ForceWorkspace) -> None:
         model = fw.model
         self.lower = np.asarray(model.lower, dtype=float)
         self.span = np.asarray(model.upper, dtype=float) - self.lower
@@ -56,7 +63,7 @@ class PlannerCells:
         self.nodes = np.nonzero(self.feasible)[0]
         self._matrices: dict = {}
 
-    def matrix(self, g: nx.Graph, weight: str, alpha: float):
+    def matrix(self, g: nx.Graph, weight: str, alpha: float) -> scipy.sparse.csr_matrix:
         """Sparse (compact node index) adjacency of the search graph under ``weight``."""
         key = (weight, alpha)
         m = self._matrices.get(key)
@@ -76,8 +83,8 @@ class PlannerCells:
             self._matrices[key] = m
         return m
 
-    def leaf(self, fw, q: np.ndarray) -> np.ndarray:
-        """Leaf row of each point q (m, n) (any angles; periodic axes wrapped)."""
+    def leaf(self, fw: ForceWorkspace, q: np.ndarray) -> np.ndarray:
+        """Leaf row of each point q (m, n) (rad, any angles; periodic axes wrapped)."""
         if self.raster is None:
             return fw.locate(q)
         q = wrap_into(fw.model, q)
@@ -86,6 +93,6 @@ class PlannerCells:
         return self.raster[linear_index(cell, self.size)]
 
 
-def planner_cells(fw) -> PlannerCells:
+def planner_cells(fw: ForceWorkspace) -> PlannerCells:
     """The :class:`PlannerCells` of ``fw``, built on first use and kept with the FW."""
     return fw.derived("planner_cells", PlannerCells)

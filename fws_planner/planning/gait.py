@@ -49,9 +49,10 @@ import hashlib
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from fws_planner.core import margin
 from fws_planner.core.progress import progress_bar
@@ -67,6 +68,11 @@ from fws_planner.planning.planner import (
     plan,
 )
 from fws_planner.planning.stance import LIMBS, Stance
+
+if TYPE_CHECKING:
+    from fws_planner.core.climber import PlanarClimber
+    from fws_planner.core.params import ClimberParams
+    from fws_planner.core.tree import ForceWorkspace
 
 #: Default distance between candidate foothold heights (m).
 DEFAULT_FOOTHOLD_SPACING = 0.1
@@ -145,8 +151,8 @@ class GaitPlan:
     transfers: tuple[Transfer, ...]
     climbed: float
     stats: dict[str, Any] = field(default_factory=dict)
-    fws: tuple = field(default=(), compare=False, repr=False)
-    regions: tuple = field(default=(), compare=False, repr=False)
+    fws: tuple[ForceWorkspace, ...] = field(default=(), compare=False, repr=False)
+    regions: tuple[np.ndarray, ...] = field(default=(), compare=False, repr=False)
 
     def __repr__(self) -> str:
         return (f"GaitPlan(stances={len(self.stances)}, transfers={len(self.transfers)}, "
@@ -175,8 +181,9 @@ class _Points:
         return _Points(self.body[mask], self.q[mask], self.leaf[mask], self.up[mask])
 
 
-def left_elbow_up(model, q: np.ndarray) -> np.ndarray:
-    """True where the left limb's knee is counter-clockwise of C_L -> body (elbow up)."""
+def left_elbow_up(model: PlanarClimber, q: np.ndarray) -> np.ndarray:
+    """True where the left limb's knee is counter-clockwise of C_L -> body (elbow up), at
+    configurations q (..., 2) (rad)."""
     q = np.asarray(q, dtype=float)
     J1 = np.stack([np.cos(q[..., 0]), np.sin(q[..., 0])], axis=-1)
     X = model.body_position(q)
@@ -232,9 +239,11 @@ class _Option:
     region: np.ndarray
 
 
-def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SPACING,
+def plan_climb(params: ClimberParams, climb: float, depth: int = 7,
+               spacing: float = DEFAULT_SPACING,
                foothold_spacing: float = DEFAULT_FOOTHOLD_SPACING, cache: FwCache | None = None,
-               start_body=None, weight: str = "distance", alpha: float = 5.0, pose: int = 1,
+               start_body: npt.ArrayLike | None = None, weight: str = "distance",
+               alpha: float = 5.0, pose: int = 1,
                resolution: float = DEFAULT_RESOLUTION, min_margin: float = 0.5,
                max_steps: int | None = None, progress: bool = False,
                limbs: tuple[str, str, str] = LIMBS) -> GaitPlan:
@@ -308,7 +317,7 @@ def plan_climb(params, climb: float, depth: int = 7, spacing: float = DEFAULT_SP
     reach = params.a + params.b
     max_steps = max_steps or math.ceil(climb / s_) * 2 + 8
 
-    def fw_of(stance: Stance):
+    def fw_of(stance: Stance) -> ForceWorkspace:
         return cache.get_or_build(stance.model(params), depth)[0]
 
     stance = Stance(limbs[0], limbs[1], 0.0, round(params.h, 9), pose)

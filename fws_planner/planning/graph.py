@@ -38,17 +38,22 @@ True
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import networkx as nx
 import numpy as np
 
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.core.tree import linear_index
 
+if TYPE_CHECKING:
+    from fws_planner.core.tree import ForceWorkspace
+
 #: Default alpha of the ``margin`` edge attribute (the paper's value).
 DEFAULT_ALPHA = 5.0
 
 
-def finest_bounds(fw) -> tuple[np.ndarray, np.ndarray]:
+def finest_bounds(fw: ForceWorkspace) -> tuple[np.ndarray, np.ndarray]:
     """Integer boxes [lo, hi) of every leaf on the finest grid of ``fw``: two (N, n) arrays."""
     shift = (fw.depth - fw.level.astype(np.int64))[:, None]
     lo = fw.index.astype(np.int64) << shift
@@ -59,7 +64,7 @@ def finest_bounds(fw) -> tuple[np.ndarray, np.ndarray]:
 class IntegerLocator:
     """Leaf containing each cell of the finest grid (integer coordinates), vectorised."""
 
-    def __init__(self, fw) -> None:
+    def __init__(self, fw: ForceWorkspace) -> None:
         self.depth = fw.depth
         self.tables = []
         for lev in np.unique(fw.level):
@@ -79,7 +84,7 @@ class IntegerLocator:
         return out
 
 
-def neighbour_pairs(fw) -> np.ndarray:
+def neighbour_pairs(fw: ForceWorkspace) -> np.ndarray:
     """Face-adjacent pairs (E, 2) of feasible leaves (rows of ``fw``), i < j, sorted."""
     n = fw.model.dim
     size = 1 << fw.depth
@@ -113,7 +118,7 @@ def neighbour_pairs(fw) -> np.ndarray:
     return np.unique(pairs, axis=0)
 
 
-def neighbour_pairs_reference(fw) -> np.ndarray:
+def neighbour_pairs_reference(fw: ForceWorkspace) -> np.ndarray:
     """Slow reference: every pair of feasible boxes tested for a shared face.
 
     Boxes i and k share a face when, on exactly one axis, they touch (hi_i = lo_k or
@@ -142,7 +147,8 @@ def neighbour_pairs_reference(fw) -> np.ndarray:
 
 def margin_weights(distance: np.ndarray, d_u: np.ndarray, d_v: np.ndarray,
                    alpha: float = DEFAULT_ALPHA) -> np.ndarray:
-    """The design note's margin weight ``distance * ((1/d_u + 1/d_v) / 2) ** alpha``.
+    """The design note's margin weight ``distance * ((1/d_u + 1/d_v) / 2) ** alpha`` (m, as
+    ``distance``).
 
     ``d_u``, ``d_v`` are non-dimensional margins d*/W (> 0) at the two cell centres.
 
@@ -152,7 +158,7 @@ def margin_weights(distance: np.ndarray, d_u: np.ndarray, d_v: np.ndarray,
     return distance * (0.5 * (1.0 / d_u + 1.0 / d_v)) ** alpha
 
 
-def build_search_graph(fw) -> nx.Graph:
+def build_search_graph(fw: ForceWorkspace) -> nx.Graph:
     """Build (without caching) the search graph of ``fw``; see the module docstring."""
     pairs = neighbour_pairs(fw)
     feas = np.nonzero(fw.label == FEASIBLE)[0]
@@ -178,17 +184,17 @@ def build_search_graph(fw) -> nx.Graph:
     return g
 
 
-def search_graph(fw) -> nx.Graph:
+def search_graph(fw: ForceWorkspace) -> nx.Graph:
     """The search graph of ``fw``, built on first use and cached with the FW."""
     return fw.derived("search_graph", build_search_graph)
 
 
-def components(fw) -> np.ndarray:
+def components(fw: ForceWorkspace) -> np.ndarray:
     """Connected-component label of every leaf of ``fw`` (-1 for non-feasible leaves)."""
     return fw.derived("components", _components)
 
 
-def _components(fw) -> np.ndarray:
+def _components(fw: ForceWorkspace) -> np.ndarray:
     comp = np.full(fw.n_leaves, -1, dtype=np.int64)
     for c, nodes in enumerate(nx.connected_components(search_graph(fw))):
         comp[list(nodes)] = c

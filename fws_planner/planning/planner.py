@@ -44,10 +44,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import networkx as nx
 import numpy as np
+import numpy.typing as npt
 
 from fws_planner.core import margin
 from fws_planner.core.angles import nearest_image, wrap_into
@@ -63,6 +64,10 @@ from fws_planner.planning.refine import (
 )
 from fws_planner.planning.verify import pointwise_margin, verify_path
 from fws_planner.planning.waypoint import Waypoint, json_number
+
+if TYPE_CHECKING:
+    from fws_planner.core.robot import RobotModel
+    from fws_planner.core.tree import ForceWorkspace
 
 #: Default joint-space distance between consecutive waypoints (rad).
 DEFAULT_SPACING = 0.05
@@ -139,7 +144,8 @@ def _as_q(model, q, what: str) -> np.ndarray:
     return wrap_into(model, arr)
 
 
-def resolve_body(fw, body_xy, elbow: str = "down", y_offset: float = 0.0) -> np.ndarray:
+def resolve_body(fw: ForceWorkspace, body_xy: npt.ArrayLike, elbow: str = "down",
+                 y_offset: float = 0.0) -> np.ndarray:
     """The configuration of the FW's stance that puts the body at ``body_xy``.
 
     Parameters
@@ -197,8 +203,8 @@ def resolve_body(fw, body_xy, elbow: str = "down", y_offset: float = 0.0) -> np.
 
 
 # --------------------------------------------------------------------------- explanations
-def blocking_constraints(model, q: np.ndarray) -> str:
-    """Which constraints bind at q: ``kinematic``, ``joint_limit`` or ``row / row``."""
+def blocking_constraints(model: RobotModel, q: np.ndarray) -> str:
+    """Which constraints bind at q (rad): ``kinematic``, ``joint_limit`` or ``row / row``."""
     q = np.asarray(q, dtype=float)
     if float(model.reach(q)) <= 0.0:
         return "kinematic"
@@ -228,10 +234,11 @@ def _refusal(fw, q: np.ndarray, what: str) -> PlanningError:
 
 
 # --------------------------------------------------------------------------- attaching
-def attach(fw, cells: PlannerCells, q: np.ndarray, comp: np.ndarray, allowed: int | None = None):
+def attach(fw: ForceWorkspace, cells: PlannerCells, q: np.ndarray, comp: np.ndarray,
+           allowed: int | None = None) -> tuple[int, np.ndarray] | None:
     """A feasible leaf that q connects to, and the polyline from q into it.
 
-    Returns (leaf, points) where points run from q to a point inside the leaf (just [q] if
+    Returns (leaf, points) where points (rad) run from q to a point inside the leaf (just [q] if
     q lies in a feasible leaf), or None. ``allowed`` restricts to one graph component.
     """
     leaf = int(cells.leaf(fw, q[None])[0])
@@ -303,7 +310,7 @@ def _cell_path(fw, g: nx.Graph, s: int, t: int, weight: str, alpha: float) -> li
     return [int(cells.nodes[i]) for i in reversed(out)]
 
 
-def cell_path_reference(fw, s: int, t: int, weight: str = "distance",
+def cell_path_reference(fw: ForceWorkspace, s: int, t: int, weight: str = "distance",
                         alpha: float = 5.0) -> list[int]:
     """Reference route for :func:`_cell_path`: networkx's Dijkstra on the search graph with
     the weight computed edge by edge from the node margins."""
@@ -311,7 +318,7 @@ def cell_path_reference(fw, s: int, t: int, weight: str = "distance",
     scale = float(getattr(fw.model, "force_scale", 1.0))
     dn = fw.d_star / scale
 
-    def w(u, v, e):
+    def w(u: int, v: int, e: dict[str, Any]) -> float:
         if weight == "distance":
             return e["distance"]
         return e["distance"] * (0.5 * (1.0 / dn[u] + 1.0 / dn[v])) ** alpha
@@ -319,7 +326,8 @@ def cell_path_reference(fw, s: int, t: int, weight: str = "distance",
     return [int(c) for c in nx.dijkstra_path(g, s, t, weight=w)]
 
 
-def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
+def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
+         weight: str = "distance", alpha: float = 5.0,
          spacing: float = DEFAULT_SPACING, tolerance: float = 0.0,
          y_offset: float = 0.0) -> PlannedPath:
     """Plan a path from ``start_q`` to ``goal_q`` inside one force workspace.
@@ -454,8 +462,9 @@ def plan(fw, start_q, goal_q, weight: str = "distance", alpha: float = 5.0,
                        adjusted, stats)
 
 
-def make_waypoints(model, qs: np.ndarray, y_offset: float = 0.0) -> list[Waypoint]:
-    """Waypoints at configurations qs (k, n): body in ``world``, torques, ratios, d*."""
+def make_waypoints(model: RobotModel, qs: np.ndarray, y_offset: float = 0.0) -> list[Waypoint]:
+    """Waypoints at configurations qs (k, n) (rad): body in ``world`` (m, left contact at
+    height ``y_offset``), torques (N m), ratios, d* (N)."""
     qs = np.asarray(qs, dtype=float)
     res = margin.evaluate(model, qs)
     body = np.asarray(model.body_position(qs), dtype=float) + np.array([0.0, float(y_offset)])

@@ -10,21 +10,29 @@ feasible leaves at its samples.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from fws_planner.core.angles import nearest_image
 from fws_planner.planning.cells import PlannerCells
 
+if TYPE_CHECKING:
+    from fws_planner.core.robot import RobotModel
+    from fws_planner.core.tree import ForceWorkspace
 
-def unwrap(model, pts: np.ndarray) -> np.ndarray:
+
+def unwrap(model: RobotModel, pts: np.ndarray) -> np.ndarray:
     out = np.array(pts, dtype=float, copy=True)
     for k in range(1, out.shape[0]):
         out[k] = nearest_image(model, out[k], out[k - 1])
     return out
 
 
-def sample_segments(a: np.ndarray, b: np.ndarray, step: float):
-    """Points along segments a[i] -> b[i] at most ``step`` apart; returns (points, owner)."""
+def sample_segments(a: np.ndarray, b: np.ndarray,
+                    step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points along segments a[i] -> b[i] at most ``step`` (rad) apart; returns (points,
+    owner, counts): the owning segment of each point and the points per segment."""
     length = np.linalg.norm(b - a, axis=-1)
     counts = np.maximum(1, np.ceil(length / step).astype(np.int64)) + 1
     owner = np.repeat(np.arange(a.shape[0]), counts)
@@ -34,8 +42,8 @@ def sample_segments(a: np.ndarray, b: np.ndarray, step: float):
     return pts, owner, counts
 
 
-def segment_checks(fw, cells: PlannerCells, a: np.ndarray, b: np.ndarray, weight: str,
-                    alpha: float) -> tuple[np.ndarray, np.ndarray]:
+def segment_checks(fw: ForceWorkspace, cells: PlannerCells, a: np.ndarray, b: np.ndarray,
+                   weight: str, alpha: float) -> tuple[np.ndarray, np.ndarray]:
     """For segments a[i] -> b[i]: (all samples in feasible leaves, sampled cost)."""
     pts, owner, _ = sample_segments(a, b, cells.step)
     leaf = cells.leaf(fw, pts)
@@ -46,7 +54,8 @@ def segment_checks(fw, cells: PlannerCells, a: np.ndarray, b: np.ndarray, weight
     return ok, cost
 
 
-def sampled_cost(fw, cells, pts, owner, leaf, m, weight, alpha) -> np.ndarray:
+def sampled_cost(fw: ForceWorkspace, cells: PlannerCells, pts: np.ndarray, owner: np.ndarray,
+                 leaf: np.ndarray, m: int, weight: str, alpha: float) -> np.ndarray:
     body = np.asarray(fw.model.body_position(pts), dtype=float)
     same = owner[1:] == owner[:-1]
     step = np.linalg.norm(body[1:] - body[:-1], axis=-1)
@@ -61,14 +70,16 @@ def sampled_cost(fw, cells, pts, owner, leaf, m, weight, alpha) -> np.ndarray:
     return cost
 
 
-def polyline_cost(fw, cells, pts, weight, alpha) -> np.ndarray:
-    """Cost of each segment of the polyline pts (k, n): (k-1,)."""
+def polyline_cost(fw: ForceWorkspace, cells: PlannerCells, pts: np.ndarray, weight: str,
+                  alpha: float) -> np.ndarray:
+    """Cost of each segment of the polyline pts (k, n) (rad): (k-1,), body travel (m) times
+    the margin factor under ``weight="margin"``."""
     _, cost = segment_checks(fw, cells, pts[:-1], pts[1:], weight, alpha)
     return cost
 
 
-def shortcut(fw, cells, pts: np.ndarray, weight: str, alpha: float,
-              window: int = 12) -> np.ndarray:
+def shortcut(fw: ForceWorkspace, cells: PlannerCells, pts: np.ndarray, weight: str,
+             alpha: float, window: int = 12) -> np.ndarray:
     """Greedy string pulling: from each kept vertex jump to the farthest valid vertex."""
     k = pts.shape[0]
     if k <= 2:
@@ -97,8 +108,8 @@ def shortcut(fw, cells, pts: np.ndarray, weight: str, alpha: float,
     return pts[keep]
 
 
-def smooth(fw, cells, pts: np.ndarray, weight: str, alpha: float,
-            passes: int = 2) -> np.ndarray:
+def smooth(fw: ForceWorkspace, cells: PlannerCells, pts: np.ndarray, weight: str,
+           alpha: float, passes: int = 2) -> np.ndarray:
     """Chaikin corner cutting, a corner cut only where the cut segment is valid and not
     costlier than the two pieces it replaces."""
     for _ in range(passes):
@@ -129,7 +140,7 @@ def smooth(fw, cells, pts: np.ndarray, weight: str, alpha: float,
 
 
 def resample(pts: np.ndarray, spacing: float) -> np.ndarray:
-    """Subdivide every segment so consecutive points are at most ``spacing`` apart."""
+    """Subdivide every segment so consecutive points are at most ``spacing`` (rad) apart."""
     if pts.shape[0] < 2:
         return pts
     a, b = pts[:-1], pts[1:]

@@ -122,7 +122,7 @@ class Stance:
         return stance_joint_names(self.left, self.right)
 
     def params_for(self, base: ClimberParams) -> ClimberParams:
-        """The robot parameters of this stance: ``base`` with h = y_right - y_left."""
+        """The robot parameters of this stance: ``base`` with h = y_right - y_left (m)."""
         return replace(base, h=self.h)
 
     def model(self, base: ClimberParams) -> PlanarClimber:
@@ -146,7 +146,8 @@ class Stance:
         return np.array([float(body_stance[0]), float(body_stance[1]) + self.y_left])
 
     def contacts(self, wall_gap: float) -> tuple[Contact, Contact]:
-        """The two contacts of this stance (left, right) in ``world``."""
+        """The two contacts of this stance (left, right) in ``world`` (walls ``wall_gap`` m
+        apart)."""
         return (Contact(self.left, (0.0, self.y_left, 0.0)),
                 Contact(self.right, (float(wall_gap), self.y_right, 0.0)))
 
@@ -257,7 +258,7 @@ def _pick_loaded(cands, previous_limb):
 
 
 # ----------------------------------------------------------------- physical joints
-def joint_angles(model, q: np.ndarray) -> np.ndarray:
+def joint_angles(model: PlanarClimber, q: np.ndarray) -> np.ndarray:
     """Angles (rad, wrapped to [-pi, pi)) of joints 1, 2, 3 at q (..., 2): shape (..., 3)."""
     q = np.asarray(q, dtype=float)
     J1, X2, J3 = model.points(q)
@@ -301,7 +302,8 @@ def _knee_offsets(model, x2, knee) -> dict[int, float]:
     return out
 
 
-def q_from_joint_angles(model, th: Sequence[float], tolerance: float = 1e-3) -> np.ndarray:
+def q_from_joint_angles(model: PlanarClimber, th: Sequence[float],
+                        tolerance: float = 1e-3) -> np.ndarray:
     """Joint coordinates q (rad) of the configuration with joint angles ``th`` (rad).
 
     Raises InputError if the angles do not close the loop between the two contacts
@@ -318,9 +320,11 @@ def q_from_joint_angles(model, th: Sequence[float], tolerance: float = 1e-3) -> 
     return q
 
 
-def pose_from_joint_angles(model, th: Sequence[float], tolerance: float = 1e-3) -> int | None:
+def pose_from_joint_angles(model: PlanarClimber, th: Sequence[float],
+                           tolerance: float = 1e-3) -> int | None:
     """The pose P (1 or 2) of limb 2 that joint angles ``th`` show, or None when the loop
-    does not close or limb 2 is too close to straight to tell (knees within ``tolerance``).
+    does not close or limb 2 is too close to straight to tell (knees within ``tolerance``,
+    m).
 
     >>> from fws_planner.core.climber import PlanarClimber
     >>> from fws_planner.core.params import ClimberParams
@@ -357,12 +361,12 @@ class Chain:
         return np.stack([self.c_left, self.j1, self.body, self.j3, self.c_right])
 
 
-def chain(model, stance: Stance, q: Sequence[float]) -> Chain:
-    """World positions of the pair's points at q (one configuration)."""
+def chain(model: PlanarClimber, stance: Stance, q: Sequence[float]) -> Chain:
+    """World positions (m) of the pair's points at q (one configuration, rad)."""
     J1, X2, J3 = model.points(np.asarray(q, dtype=float))
     off = np.array([0.0, stance.y_left])
 
-    def pt(v):
+    def pt(v: kin.Vec) -> np.ndarray:
         return np.array([float(v[0]), float(v[1])]) + off
 
     return Chain(off.copy(), pt(J1), pt(X2), pt(J3), np.array([model.params.L, stance.y_right]))
@@ -437,10 +441,11 @@ class JointReading:
         return self.positions[self.names.index(name)] if name in self.names else None
 
 
-def q_from_reading(reading: JointReading, stance: Stance, model,
+def q_from_reading(reading: JointReading, stance: Stance, model: PlanarClimber | None,
                    tolerance: float = 1e-3) -> np.ndarray:
     """q (rad) in ``stance``'s chart from a joint reading that gives either q1, q2 (with
-    ``frame`` = the chart) or the angles of the pair's three joints.
+    ``frame`` = the chart) or the angles of the pair's three joints (rad; ``model`` is only
+    needed for those, ``tolerance`` in m).
 
     >>> s = Stance("limb1", "limb2", 0.0, 0.0)
     >>> q_from_reading(JointReading(("q1", "q2"), (0.1, 0.2), s.chart), s, None).tolist()
@@ -459,7 +464,7 @@ def q_from_reading(reading: JointReading, stance: Stance, model,
                      f"got {list(reading.names)}")
 
 
-def reading_of(stance: Stance, model, q: Sequence[float]) -> JointReading:
-    """The joint reading (three joint angles) of configuration q in ``stance``."""
+def reading_of(stance: Stance, model: PlanarClimber, q: Sequence[float]) -> JointReading:
+    """The joint reading (three joint angles, rad) of configuration q (rad) in ``stance``."""
     th = joint_angles(model, np.asarray(q, dtype=float))
     return JointReading(stance.joint_names, tuple(float(v) for v in th))

@@ -8,13 +8,19 @@ joint range as -inf.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+import numpy.typing as npt
 
 from fws_planner.core import margin
 from fws_planner.exceptions import InputError
 
+if TYPE_CHECKING:
+    from fws_planner.core.robot import RobotModel
 
-def verify_path(model, qs, samples_per_segment: int = 16) -> float:
+
+def verify_path(model: RobotModel, qs: npt.ArrayLike, samples_per_segment: int = 16) -> float:
     """The smallest d* along a path, computed afresh (a path is feasible when it is > 0).
 
     d* is evaluated with :func:`fws_planner.core.margin.evaluate` at the waypoints and at
@@ -60,8 +66,8 @@ def verify_path(model, qs, samples_per_segment: int = 16) -> float:
     return float(np.min(pointwise_margin(model, pts)))
 
 
-def pointwise_margin(model, pts: np.ndarray) -> np.ndarray:
-    """d* (N) at each configuration of ``pts`` (m, n); -inf out of reach or outside a joint
+def pointwise_margin(model: RobotModel, pts: np.ndarray) -> np.ndarray:
+    """d* (N) at each configuration of ``pts`` (m, n) (rad); -inf out of reach or outside a joint
     range."""
     d = margin.evaluate(model, pts).d_star
     ok = (model.reach(pts) > 0) & model.joint_ok(pts) & np.isfinite(d)

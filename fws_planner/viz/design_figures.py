@@ -25,7 +25,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -42,6 +42,11 @@ from fws_planner.design.measures import CHART_MEASURES
 from fws_planner.viz import palette
 from fws_planner.viz.maps import legend_handles, plot_body_space
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from fws_planner.core.tree import ForceWorkspace
+
 #: Values of Figure 9 (the source paper): i_nd at a_nd = b_nd = 0.5, h = 0.
 FIG9_I_ND = (0.411, 0.499, 0.587, 0.675)
 #: Smallest obstacle labelled, as a fraction of the lens area.
@@ -49,13 +54,14 @@ LABEL_MIN_FRACTION = 0.004
 
 
 def build_designs(base: ClimberParams, key: str, values: Sequence[float], pose: int = 1,
-                  depth: int = 7) -> list:
+                  depth: int = 7) -> list[ForceWorkspace]:
     """One FW per value of ``key`` (other parameters from ``base``)."""
     return [build_force_workspace(PlanarClimber(design.apply_values(base, {key: v}), pose=pose),
                                   depth=depth) for v in values]
 
 
-def label_obstacles(ax, fw, elbow: str = "down", resolution: float | None = None,
+def label_obstacles(ax: Axes, fw: ForceWorkspace, elbow: str = "down",
+                    resolution: float | None = None,
                     min_fraction: float = LABEL_MIN_FRACTION) -> list[design.ObstacleRegion]:
     """Write each obstacle's binding constraint at a point inside it; returns the regions."""
     p = fw.model.params
@@ -71,7 +77,7 @@ def label_obstacles(ax, fw, elbow: str = "down", resolution: float | None = None
     return regions
 
 
-def plot_small_multiples(fws: Sequence, titles: Sequence[str], path: str | Path,
+def plot_small_multiples(fws: Sequence[ForceWorkspace], titles: Sequence[str], path: str | Path,
                          elbow: str = "down", ncols: int | None = None,
                          suptitle: str | None = None) -> Path:
     """Body-space FWs side by side (Figure 9 style), obstacles labelled; writes ``path``."""

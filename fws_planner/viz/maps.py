@@ -18,6 +18,7 @@ True
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -32,6 +33,14 @@ from fws_planner.core.bodyspace import CATEGORY_NAMES, FREE, body_map, leaf_cate
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.viz import palette
 
+if TYPE_CHECKING:
+    from types import SimpleNamespace
+
+    from matplotlib.axes import Axes
+
+    from fws_planner.core.climber import PlanarClimber
+    from fws_planner.core.tree import ForceWorkspace
+
 COLOURS = palette.CATEGORY_COLOURS
 CMAP = ListedColormap(COLOURS)
 
@@ -41,8 +50,9 @@ def legend_handles() -> list[Patch]:
             for c, n in zip(COLOURS, CATEGORY_NAMES)]
 
 
-def plot_joint_space(fw, ax=None, title: str | None = None):
-    """Leaves of ``fw`` as rectangles in (q1, q2) (Figure 7 style)."""
+def plot_joint_space(fw: ForceWorkspace, ax: Axes | None = None,
+                     title: str | None = None) -> Axes:
+    """Leaves of ``fw`` as rectangles in (q1, q2) (rad) (Figure 7 style)."""
     ax = ax or plt.gca()
     lo, hi = fw.lo, fw.hi
     cats = leaf_categories(fw)
@@ -62,8 +72,8 @@ def plot_joint_space(fw, ax=None, title: str | None = None):
     return ax
 
 
-def draw_robot(ax, model, q: np.ndarray, x_offset: float = 0.0, y_offset: float = 0.0,
-               color: str = "k", label: str | None = "robot") -> None:
+def draw_robot(ax: Axes, model: PlanarClimber, q: np.ndarray, x_offset: float = 0.0,
+               y_offset: float = 0.0, color: str = "k", label: str | None = "robot") -> None:
     """Draw the two limbs of ``model`` at configuration q (rad) in ``world`` (m)."""
     J1, X2, J3 = model.points(np.asarray(q, dtype=float))
     p = model.params
@@ -74,24 +84,26 @@ def draw_robot(ax, model, q: np.ndarray, x_offset: float = 0.0, y_offset: float 
     ax.plot(xs[2] + x_offset, ys[2] + y_offset, "s", color=color, ms=8)
 
 
-def draw_walls(ax, model, y_lo: float, y_hi: float, x_offset: float = 0.0) -> None:
+def draw_walls(ax: Axes, model: PlanarClimber | SimpleNamespace, y_lo: float, y_hi: float,
+               x_offset: float = 0.0) -> None:
     for x in (0.0, model.params.L):
         ax.plot([x + x_offset] * 2, [y_lo, y_hi], color=palette.FOOTHOLD, lw=3,
                 solid_capstyle="butt")
 
 
-def best_configuration(fw) -> np.ndarray | None:
-    """Centre of the feasible leaf with the largest d*, or None if there is none."""
+def best_configuration(fw: ForceWorkspace) -> np.ndarray | None:
+    """Centre (rad) of the feasible leaf with the largest d*, or None if there is none."""
     feas = np.nonzero(fw.label == FEASIBLE)[0]
     if feas.size == 0:
         return None
     return fw.centres[feas[np.nanargmax(fw.d_star[feas])]]
 
 
-def plot_body_space(fw, ax=None, elbow: str = "down", resolution: float | None = None,
-                    robot_q: np.ndarray | None = None, title: str | None = None,
-                    y_offset: float = 0.0):
-    """The FW over body positions (Figure 8 style) with the robot in a feasible pose."""
+def plot_body_space(fw: ForceWorkspace, ax: Axes | None = None, elbow: str = "down",
+                    resolution: float | None = None, robot_q: np.ndarray | None = None,
+                    title: str | None = None, y_offset: float = 0.0) -> Axes:
+    """The FW over body positions (m; raster ``resolution`` m, ``robot_q`` rad) (Figure 8
+    style) with the robot in a feasible pose."""
     ax = ax or plt.gca()
     p = fw.model.params
     res = resolution or (p.a + p.b) / 150
@@ -119,7 +131,7 @@ def plot_body_space(fw, ax=None, elbow: str = "down", resolution: float | None =
     return ax
 
 
-def save_map_figure(fw, path: str | Path, space: str = "joint") -> Path:
+def save_map_figure(fw: ForceWorkspace, path: str | Path, space: str = "joint") -> Path:
     """Write the FW figure in ``space`` ``"joint"`` or ``"body"`` (both elbow branches)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -26,6 +26,7 @@ import json
 import time
 from pathlib import Path
 from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -44,6 +45,14 @@ from fws_planner.viz.maps import (
     plot_body_space,
     plot_joint_space,
 )
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from fws_planner.core.params import ClimberParams
+    from fws_planner.core.tree import ForceWorkspace
+    from fws_planner.planning.gait import GaitPlan
+    from fws_planner.planning.planner import PlannedPath
 
 #: Colours of the three torques / two contacts.
 JOINT_COLOURS = palette.JOINT_COLOURS
@@ -73,8 +82,9 @@ def _draw_body_path(ax, fw, path, colour: str, label: str | None,
     ax.annotate("B", body[-1], xytext=(7, -13), textcoords="offset points", weight="bold")
 
 
-def save_path_figure(fw, path, png: str | Path, title: str | None = None,
-                     others: dict | None = None) -> Path:
+def save_path_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
+                     title: str | None = None,
+                     others: dict[str, PlannedPath] | None = None) -> Path:
     """Figures 10 / 12: ``path`` on the FW in body space (both sheets of the left limb's
     elbow) and in joint space; ``others`` (name -> path) are drawn thin for comparison."""
     png = Path(png)
@@ -143,8 +153,9 @@ def _profiles(axes, fw, path) -> None:
     ax_d.set_ylim(bottom=min(0.0, float(np.min(d))) - 0.02)
 
 
-def save_profile_figure(fw, path, png: str | Path, title: str | None = None) -> Path:
-    """Figures 11 / 13: torques, friction ratios and d*/W along ``path``."""
+def save_profile_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
+                        title: str | None = None) -> Path:
+    """Figures 11 / 13: torques (N m), friction ratios and d*/W along ``path``."""
     png = Path(png)
     png.parent.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
@@ -156,7 +167,7 @@ def save_profile_figure(fw, path, png: str | Path, title: str | None = None) -> 
     return png
 
 
-def save_plan_figure(fw, path, png: str | Path) -> Path:
+def save_plan_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path) -> Path:
     """``fws plan --png``: the path in body and joint space, and its profiles."""
     png = Path(png)
     png.parent.mkdir(parents=True, exist_ok=True)
@@ -205,8 +216,9 @@ def _stance_mask(fw, stance, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     return mask.reshape(X.shape)
 
 
-def save_gait_figure(params, gait, png: str | Path, resolution: float = 0.01) -> Path:
-    """Figure 15: the climb in ``world``."""
+def save_gait_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
+                     resolution: float = 0.01) -> Path:
+    """Figure 15: the climb in ``world`` (raster ``resolution`` in m)."""
     png = Path(png)
     png.parent.mkdir(parents=True, exist_ok=True)
     bodies = np.vstack([seg.path.bodies for seg in gait.segments])
@@ -278,8 +290,8 @@ def save_gait_figure(params, gait, png: str | Path, resolution: float = 0.01) ->
     return png
 
 
-def draw_walls_world(ax, params, y_lo: float, y_hi: float) -> None:
-    """The two walls in ``world`` (x = 0 and x = L)."""
+def draw_walls_world(ax: Axes, params: ClimberParams, y_lo: float, y_hi: float) -> None:
+    """The two walls in ``world`` (x = 0 and x = L) from y_lo to y_hi (m)."""
     draw_walls(ax, SimpleNamespace(params=params), y_lo, y_hi)
 
 
