@@ -107,7 +107,7 @@ class ForceWorkspace:
     as the FW does.
     """
 
-    model: Any
+    model: RobotModel
     depth: int
     test: str
     level: np.ndarray
