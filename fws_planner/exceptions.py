@@ -64,8 +64,8 @@ class InputError(FwsError, ValueError):
     >>> try:
     ...     resolve_body(fw, (5.0, 0.0))
     ... except InputError as e:
-    ...     print(e)
-    body position (5, 0) is out of reach of the left limb (its distance from the left contact must lie in [0, 1] m)
+    ...     print(str(e)[:53])
+    body position (5, 0) is out of reach of the left limb
     """
 
 

@@ -29,7 +29,15 @@ from fws_planner.core.robot import FEASIBLE
 
 @dataclass(frozen=True)
 class BallModel:
-    """Reach ball of radius ``reach_radius`` with an obstacle ball (all in rad)."""
+    """Reach ball of radius ``reach_radius`` with an obstacle ball (all in rad).
+
+    Examples
+    --------
+    >>> from fws_planner import BallModel, build_force_workspace
+    >>> fw = build_force_workspace(BallModel(dim=3), depth=3)
+    >>> fw.model.dim, fw.n_leaves > 0
+    (3, True)
+    """
 
     dim: int = 3
     reach_radius: float = 2.5

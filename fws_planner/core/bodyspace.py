@@ -53,6 +53,14 @@ class BodyMap:
     q: (ny, nx, 2) configuration of each raster cell (rad), NaN out of reach.
     elbow: the left limb's branch.
     resolution: raster cell size (m).
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), depth=4)
+    >>> m = body_map(fw, resolution=0.02)
+    >>> m.category.shape == (m.y.size, m.x.size), m.area(FREE) >= 0
+    (True, True)
     """
 
     x: np.ndarray

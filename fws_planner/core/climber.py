@@ -40,6 +40,14 @@ class PlanarClimber:
     ----------
     params: the robot and load (N, m, N m).
     pose: P of limb 2: 1 elbow-down (J3 clockwise of X2 -> C_R), 2 elbow-up.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber
+    >>> m = PlanarClimber(ClimberParams.from_name("table1"), pose=1)
+    >>> q = m.ik_body(np.array([0.152, -0.1]))
+    >>> [round(float(v), 6) for v in m.body_position(q)], bool(m.reach(q) > 0)
+    ([0.152, -0.1], True)
     """
 
     params: ClimberParams

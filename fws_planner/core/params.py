@@ -104,6 +104,12 @@ class ClimberParams:
     tau_max, tau_min: actuator torque limits of joints 1, 2, 3 (N m).
     joint_min, joint_max: optional joint ranges of joints 1, 2, 3 (rad), relative angles.
     load: optional external wrench on the body (Fx N, Fy N, Mz N m) in ``world``.
+
+    Examples
+    --------
+    >>> p = ClimberParams.from_name("table1").with_overrides({"tau_max": "6", "tau_min": "-6"})
+    >>> p.W, p.tau_max
+    (37.81, (6.0, 6.0, 6.0))
     """
 
     W: float

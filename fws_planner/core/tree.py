@@ -105,6 +105,15 @@ class ForceWorkspace:
     Data derived from the leaves (the point-location table, the search graph, the
     planner's cell arrays, ...) is built on first use by :meth:`derived` and lives as long
     as the FW does.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, Label, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), depth=4)
+    >>> fw.lo.shape == fw.hi.shape == (fw.n_leaves, 2)
+    True
+    >>> {Label(v).name for v in fw.label.tolist()} <= {"FEASIBLE", "INFEASIBLE", "MIXED"}
+    True
     """
 
     model: RobotModel

@@ -144,6 +144,13 @@ class GaitPlan:
     fws: the FW of each stance (not serialised).
     regions: per transfer, the body positions (k, 2) of its transfer region in ``world``
         (raster cell centres, not serialised).
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, plan_climb
+    >>> g = plan_climb(ClimberParams.from_name("table3"), climb=0.2, depth=6)
+    >>> sorted(g.to_dict()), len(g.segments) == len(g.stances) == len(g.transfers) + 1
+    (['climbed', 'segments', 'stances', 'transfers'], True)
     """
 
     stances: tuple[Stance, ...]

@@ -89,6 +89,14 @@ class PlannedPath:
     goal_q: the configuration reached (rad, unwrapped like the waypoints).
     goal_adjusted: True when the requested goal was replaced by the nearest feasible one.
     stats: counts and timing (graph size, cells on the path, vertices, seconds, ...).
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
+    >>> p = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.85, 0.0)))
+    >>> p.qs.shape[1], p.bodies.shape[1], sorted(p.to_dict())[:3]
+    (2, 2, ['goal_adjusted', 'goal_q', 'length_body'])
     """
 
     waypoints: tuple[Waypoint, ...]

@@ -56,6 +56,12 @@ class Waypoint:
         ``stance/<left>-<right>`` once the point is in a stance chart, else ``""``.
     t : float
         Time from the plan's start (s) once the plan is timed, else NaN.
+
+    Examples
+    --------
+    >>> w = Waypoint((0.1, 1.2), body=(0.15, 0.1), d_star=5.25)
+    >>> w.to_dict()["body"], math.isnan(w.t)
+    ([0.15, 0.1], True)
     """
 
     q: tuple[float, ...]
