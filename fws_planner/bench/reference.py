@@ -14,7 +14,6 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -23,6 +22,7 @@ import numpy as np
 from fws_planner.core import margin
 from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
 from fws_planner.core.tree import linear_index
+from fws_planner.planning.graph import grid_components
 
 if TYPE_CHECKING:
     from fws_planner.core.climber import PlanarClimber
@@ -101,64 +101,13 @@ def reference_grid(model: PlanarClimber, depth: int, factor: int = REFERENCE_FAC
     return Reference(per_axis, pts, feasible_chunked(model, pts), area)
 
 
-def periodic_components(mask: np.ndarray, periodic: Sequence[bool]) -> np.ndarray:
-    """Connected-component labels (4-connectivity, -1 outside ``mask``) of a boolean grid
-    whose periodic axes wrap around.
-
-    This labels the feasible points of the dense reference grid, the benchmark's ground
-    truth of which start/goal pairs have a feasible connection. It is deliberately not
-    :func:`fws_planner.planning.graph.components`, which labels the leaves of an FW's
-    search graph: the planner under test answers from those, so judging it by them would
-    be circular, and endpoints in mixed leaves have no leaf component at all.
-
-    Parameters
-    ----------
-    mask : numpy.ndarray
-        Boolean grid, one axis per C-space axis.
-    periodic : sequence of bool
-        Per axis: the first and last layer are neighbours.
-
-    Returns
-    -------
-    numpy.ndarray
-        Component label (0, 1, ...) per grid point, -1 where ``mask`` is false.
-
-    Examples
-    --------
-    >>> m = np.array([[1, 0, 1], [0, 0, 0], [1, 0, 1]], dtype=bool)
-    >>> int(periodic_components(m, (True, True)).max()) + 1
-    1
-    >>> int(periodic_components(m, (False, False)).max()) + 1
-    4
-    """
-    import scipy.ndimage
-    import scipy.sparse
-    import scipy.sparse.csgraph
-
-    lab, k = scipy.ndimage.label(mask)
-    a_list, b_list = [], []
-    for ax, per in enumerate(periodic):
-        if not per:
-            continue
-        first = np.take(lab, 0, axis=ax)
-        last = np.take(lab, -1, axis=ax)
-        both = (first > 0) & (last > 0)
-        a_list.append(first[both])
-        b_list.append(last[both])
-    a = np.concatenate(a_list) if a_list else np.zeros(0, dtype=np.int64)
-    b = np.concatenate(b_list) if b_list else np.zeros(0, dtype=np.int64)
-    adj = scipy.sparse.coo_matrix((np.ones(a.size), (a, b)), shape=(k + 1, k + 1))
-    _n, comp = scipy.sparse.csgraph.connected_components(adj, directed=False)
-    _, comp = np.unique(comp[1:], return_inverse=True)
-    out = np.full(lab.shape, -1, dtype=np.int64)
-    out[lab > 0] = comp[lab[lab > 0] - 1]
-    return out
-
-
 def reference_components(model: PlanarClimber, ref: Reference) -> np.ndarray:
-    """:func:`periodic_components` of the feasible reference points, (M,) like ``ref``."""
+    """Connected components of the feasible reference points, (M,) like ``ref``: the
+    benchmark's ground truth of which start/goal pairs have a feasible connection (by
+    :func:`fws_planner.planning.graph.grid_components` on the dense grid, not the FW's own
+    leaf components, which the planner under test answers from)."""
     shape = (ref.per_axis,) * model.dim
-    return periodic_components(ref.feasible.reshape(shape), model.periodic).reshape(-1)
+    return grid_components(ref.feasible.reshape(shape), model.periodic).reshape(-1)
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,7 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import networkx as nx
@@ -195,7 +196,79 @@ def components(fw: ForceWorkspace) -> np.ndarray:
 
 
 def _components(fw: ForceWorkspace) -> np.ndarray:
-    comp = np.full(fw.n_leaves, -1, dtype=np.int64)
-    for c, nodes in enumerate(nx.connected_components(search_graph(fw))):
-        comp[list(nodes)] = c
-    return comp
+    g = search_graph(fw)
+    return connected_labels(fw.n_leaves, g.graph["edge_u"], g.graph["edge_v"],
+                            fw.label == FEASIBLE)
+
+
+def connected_labels(n: int, u: np.ndarray, v: np.ndarray, members: np.ndarray) -> np.ndarray:
+    """Connected-component labels of an undirected graph: the one component routine.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes (0 .. n-1).
+    u, v : numpy.ndarray
+        Edge end points, (E,) integer arrays.
+    members : numpy.ndarray
+        (n,) bool: the nodes to label (edges should join members only).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) int64: 0, 1, ... per component of the members (numbered by their smallest
+        node), -1 elsewhere.
+
+    Examples
+    --------
+    >>> connected_labels(5, np.array([0, 3]), np.array([1, 4]), np.array([1, 1, 0, 1, 1], bool))
+    array([ 0,  0, -1,  1,  1])
+    """
+    import scipy.sparse
+    import scipy.sparse.csgraph
+
+    u, v = np.asarray(u, dtype=np.int64), np.asarray(v, dtype=np.int64)
+    adj = scipy.sparse.coo_matrix((np.ones(u.size, dtype=np.int8), (u, v)), shape=(n, n))
+    _, lab = scipy.sparse.csgraph.connected_components(adj, directed=False)
+    out = np.full(n, -1, dtype=np.int64)
+    members = np.asarray(members, dtype=bool)
+    out[members] = np.unique(lab[members], return_inverse=True)[1]
+    return out
+
+
+def grid_components(mask: np.ndarray, periodic: Sequence[bool]) -> np.ndarray:
+    """Connected components (face neighbours) of the true cells of a grid whose periodic
+    axes wrap around, by :func:`connected_labels`.
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        Boolean grid, one axis per C-space axis.
+    periodic : sequence of bool
+        Per axis: whether its first and last layers are neighbours.
+
+    Returns
+    -------
+    numpy.ndarray
+        Component label (0, 1, ...) per grid point, -1 where ``mask`` is false.
+
+    Examples
+    --------
+    >>> m = np.array([[1, 0, 1], [0, 0, 0], [1, 0, 1]], dtype=bool)
+    >>> int(grid_components(m, (True, True)).max()) + 1, int(grid_components(m, (0, 0)).max()) + 1
+    (1, 4)
+    """
+    mask = np.asarray(mask, dtype=bool)
+    index = np.arange(mask.size, dtype=np.int64).reshape(mask.shape)
+    us, vs = [], []
+    for ax, per in enumerate(periodic):
+        nb = np.roll(index, -1, axis=ax)
+        both = mask & np.roll(mask, -1, axis=ax)
+        if not per:  # the last layer has no neighbour beyond it
+            last = [slice(None)] * mask.ndim
+            last[ax] = -1
+            both[tuple(last)] = False
+        us.append(index[both])
+        vs.append(nb[both])
+    lab = connected_labels(mask.size, np.concatenate(us), np.concatenate(vs), mask.reshape(-1))
+    return lab.reshape(mask.shape)

@@ -16,9 +16,10 @@ import pytest
 import fws_planner.bench as bench
 from fws_planner.bench import BenchConfig
 from fws_planner.bench.pathcheck import check_points
-from fws_planner.bench.reference import grid_keys, periodic_components
+from fws_planner.bench.reference import grid_keys
 from fws_planner.cli.parser import main
 from fws_planner.core import margin
+from fws_planner.planning.graph import grid_components
 
 SUMMARY_KEYS = {"depth", "speedup_vs_grid_lp", "speedup_vs_paper", "false_feasible_default",
                 "fw_success_rate", "ompl_success_rate", "fw_mb"}
@@ -105,7 +106,7 @@ def test_periodic_components_wrap():
 
 
 def periodic_count(mask, periodic):
-    return int(periodic_components(mask, periodic).max()) + 1
+    return int(grid_components(mask, periodic).max()) + 1
 
 
 def test_densify_goes_the_short_way_round():

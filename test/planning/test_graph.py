@@ -113,3 +113,59 @@ def test_empty_fw_gives_empty_graph():
     g = build_search_graph(fw)
     assert g.number_of_nodes() == (fw.label == FEASIBLE).sum()
     assert g.number_of_edges() == neighbour_pairs_reference(fw).shape[0]
+
+
+@pytest.mark.parametrize("name,pose,depth", [("table1", 1, 5), ("table2", 2, 6), ("table3", 1, 5)])
+def test_components_agree_with_networkx(name, pose, depth):
+    """The one component routine (scipy csgraph on the edge arrays) against networkx's
+    connected_components on the search graph: the same partition of the feasible leaves."""
+    import networkx as nx
+
+    fw = _climber(name, pose, depth)
+    comp = components(fw)
+    ref = np.full(fw.n_leaves, -1, dtype=np.int64)
+    for c, nodes in enumerate(nx.connected_components(search_graph(fw))):
+        ref[list(nodes)] = c
+    assert ((comp >= 0) == (ref >= 0)).all()
+    feas = comp >= 0
+    pairs = set(zip(comp[feas].tolist(), ref[feas].tolist()))
+    assert len(pairs) == len(set(comp[feas].tolist())) == len(set(ref[feas].tolist()))
+
+
+def test_grid_components_match_a_flood_fill_reference():
+    from fws_planner.planning.graph import grid_components
+
+    rng = np.random.default_rng(3)
+    for periodic in ((True, True), (False, True), (False, False)):
+        mask = rng.random((9, 7)) < 0.55
+        lab = grid_components(mask, periodic)
+        ref = _flood_fill(mask, periodic)
+        assert ((lab >= 0) == mask).all()
+        pairs = set(zip(lab[mask].tolist(), ref[mask].tolist()))
+        assert len(pairs) == len(set(lab[mask].tolist())) == len(set(ref[mask].tolist()))
+
+
+def _flood_fill(mask, periodic):
+    """Obviously correct: breadth-first search over face neighbours, wrapping where asked."""
+    lab = np.full(mask.shape, -1)
+    n = 0
+    for start in zip(*np.nonzero(mask)):
+        if lab[start] >= 0:
+            continue
+        lab[start], todo = n, [start]
+        while todo:
+            cur = todo.pop()
+            for ax in range(mask.ndim):
+                for step in (-1, 1):
+                    nb = list(cur)
+                    nb[ax] += step
+                    if periodic[ax]:
+                        nb[ax] %= mask.shape[ax]
+                    elif not 0 <= nb[ax] < mask.shape[ax]:
+                        continue
+                    nb = tuple(nb)
+                    if mask[nb] and lab[nb] < 0:
+                        lab[nb] = n
+                        todo.append(nb)
+        n += 1
+    return lab
