@@ -8,9 +8,11 @@ library is imported only when the command runs, so that ``fws --help`` stays fas
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
+
+from fws_planner.cli.output import check_output
+from fws_planner.core.files import write_json
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -29,13 +31,13 @@ def run(args: argparse.Namespace) -> int:
     """Run the full (or ``--quick``) benchmark; print the report, write ``--json``."""
     from fws_planner.bench import BenchConfig, format_report, run_benchmarks
 
+    check_output(args.json, "--json")
     cfg = BenchConfig.quick() if args.quick else BenchConfig.full()
     print(f"fws bench: {cfg.name} run (tables {', '.join(cfg.tables)}, depths "
           f"{', '.join(map(str, cfg.depths))})", file=sys.stderr)
     report = run_benchmarks(cfg, progress=True)
     print(format_report(report))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report.to_dict(), indent=1))
+        write_json(args.json, report.to_dict(), indent=1)
         print(f"wrote {args.json}", file=sys.stderr)
     return 0

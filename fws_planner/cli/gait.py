@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
-import math
-import sys
 from pathlib import Path
-from typing import Any
 
+from fws_planner.cli.output import check_output, emit
 from fws_planner.cli.plan import allow_negative_pairs
+from fws_planner.core.files import json_safe
 from fws_planner.exceptions import InputError, ParameterError
 from fws_planner.planning.gait import DEFAULT_FOOTHOLD_SPACING
 from fws_planner.planning.planner import DEFAULT_SPACING, WEIGHTS
@@ -40,17 +38,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def json_safe(value: Any) -> Any:
-    """Non-finite floats become None (JSON has no NaN), recursively."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    return value
-
-
 def run(args: argparse.Namespace) -> int:
     from fws_planner.cli.parser import params_from_args
     from fws_planner.cli.plan import number, parse_pair
@@ -59,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is None:
         raise InputError("--out FILE.json is required")
+    check_output(args.out)
+    check_output(args.png, "--png")
     if args.climb is None:
         raise InputError("--climb METRES is required")
     if args.weight not in WEIGHTS:
@@ -74,14 +63,14 @@ def run(args: argparse.Namespace) -> int:
                       weight=args.weight, pose=args.pose, progress=True)
     doc = {**gait.to_dict(), "params": params.to_dict(), "depth": args.depth,
            "stats": json_safe(gait.stats)}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(doc))
-    print(f"gait {args.params}: climbed {gait.climbed:.3f} m in {len(gait.transfers)} "
-          f"transfers ({len(gait.stances)} stances, {gait.stats['distinct_fws']} distinct FWs) "
-          f"in {gait.stats['seconds']:.2f} s; wrote {args.out}", file=sys.stderr)
-    if args.png:
+
+    def draw(png: Path) -> None:
         from fws_planner.viz.plan_figures import save_gait_figure
 
-        save_gait_figure(params, gait, args.png)
-        print(f"wrote {args.png}", file=sys.stderr)
+        save_gait_figure(params, gait, png)
+
+    emit(doc, args.out, f"gait {args.params}: climbed {gait.climbed:.3f} m in "
+         f"{len(gait.transfers)} transfers ({len(gait.stances)} stances, "
+         f"{gait.stats['distinct_fws']} distinct FWs) in {gait.stats['seconds']:.2f} s",
+         args.png, draw)
     return 0

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
+from fws_planner.cli.output import check_output
 from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.files import write_json
 from fws_planner.core.tree import build_force_workspace
 
 
@@ -30,6 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from fws_planner.cli.parser import params_from_args
 
+    check_output(args.out)
+    check_output(args.png, "--png")
     params = params_from_args(args)
     model = PlanarClimber(params, pose=args.pose)
     fw = build_force_workspace(model, depth=args.depth, test=args.test, merge=args.merge,
@@ -42,8 +45,7 @@ def run(args: argparse.Namespace) -> int:
         print("note: no feasible configuration in this stance at this resolution "
               "(an empty FW, not an error)", file=sys.stderr)
     if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(fw.to_dict(space=args.space)))
+        write_json(args.out, fw.to_dict(space=args.space))
         print(f"wrote {args.out}", file=sys.stderr)
     if args.png:
         from fws_planner.viz.maps import save_map_figure

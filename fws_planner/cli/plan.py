@@ -7,13 +7,12 @@ limb's elbow from ``--left-elbow``) or a configuration (``--start-q Q1,Q2``, rad
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import re
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from fws_planner.cli.output import check_output, emit
 from fws_planner.exceptions import InputError, ParameterError
 from fws_planner.planning.planner import DEFAULT_SPACING, WEIGHTS
 
@@ -109,6 +108,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is None:
         raise InputError("--out FILE.json is required")
+    check_output(args.out)
+    check_output(args.png, "--png")
     if args.weight not in WEIGHTS:
         raise ParameterError("weight", args.weight, f"choose one of {', '.join(WEIGHTS)}")
     if args.left_elbow not in ("down", "up"):
@@ -130,19 +131,18 @@ def run(args: argparse.Namespace) -> int:
     goal = endpoint(fw, args, "goal", args.left_elbow)
     path = plan(fw, start, goal, weight=args.weight, alpha=alpha, spacing=spacing,
                 tolerance=tolerance)
-    doc = plan_document(fw, path)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(doc))
     W = params.W
     note = " (goal adjusted to the nearest feasible one)" if path.goal_adjusted else ""
-    print(f"plan {args.params} P={args.pose} depth={args.depth} {args.weight}: "
-          f"{len(path.waypoints)} waypoints, {path.length_body:.3f} m of body travel, "
-          f"min d*/W {path.min_d_star / W:.3f}{note}; wrote {args.out}", file=sys.stderr)
-    if args.png:
+
+    def draw(png: Path) -> None:
         from fws_planner.viz.plan_figures import save_plan_figure
 
-        save_plan_figure(fw, path, args.png)
-        print(f"wrote {args.png}", file=sys.stderr)
+        save_plan_figure(fw, path, png)
+
+    emit(plan_document(fw, path), args.out,
+         f"plan {args.params} P={args.pose} depth={args.depth} {args.weight}: "
+         f"{len(path.waypoints)} waypoints, {path.length_body:.3f} m of body travel, "
+         f"min d*/W {path.min_d_star / W:.3f}{note}", args.png, draw)
     return 0
 
 

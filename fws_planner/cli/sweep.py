@@ -16,6 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from fws_planner.cli.output import check_output
 from fws_planner.exceptions import InputError
 
 #: Largest number of values drawn as small multiples (more: a line chart).
@@ -70,8 +71,8 @@ def _check(args: argparse.Namespace, n_keys: int) -> None:
         raise InputError(f"--workers {args.workers}: need at least 1")
     if args.png is not None and n_keys > 2:
         raise InputError(f"--png draws one or two varied keys, not {n_keys}")
-    if args.out.exists() and args.out.is_dir():
-        raise InputError(f"--out {args.out} is a directory")
+    check_output(args.out)
+    check_output(args.png, "--png")
 
 
 def _summary(doc: dict) -> list[str]:

@@ -34,12 +34,9 @@ Example
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import json
 import math
-import os
-import tempfile
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -49,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.files import write_json
 from fws_planner.core.params import ClimberParams
 from fws_planner.core.progress import progress_bar
 from fws_planner.core.tree import MAX_DEPTH, build_force_workspace
@@ -247,24 +245,6 @@ def evaluate_point(task: Mapping[str, Any]) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- the file
-def write_atomic(path: Path, document: Mapping[str, Any]) -> None:
-    """Write JSON to ``path`` through a temporary file in the same directory + os.replace."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(document, fh, indent=1)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
 def load_for_resume(path: Path, header: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Points of an earlier run of the same sweep in ``path`` ([] if there is no file)."""
     path = Path(path)
@@ -395,10 +375,7 @@ def run_sweep(
         return {**header, "executor": executor, "complete": not missing,
                 "n_points": len(grid_points), "points": [pt for _, pt in pts]}
 
-    try:
-        write_atomic(out, document())
-    except OSError as exc:
-        raise InputError(f"cannot write {out}: {exc}") from None
+    write_json(out, document(), indent=1)
     bar = progress_bar(len(grid_points), enabled=progress, initial=reused, unit="FW",
                        desc="sweep", smoothing=0.0, dynamic_ncols=True, leave=True)
     tasks = [spec.task(v) for v in todo]
@@ -415,13 +392,13 @@ def run_sweep(
             computed += 1
             dirty = True
             if time.monotonic() - last_write >= flush_seconds or computed == len(todo):
-                write_atomic(out, document())
+                write_json(out, document(), indent=1)
                 last_write, dirty = time.monotonic(), False
             if bar is not None:
                 bar.update(1)
     finally:
         if dirty:
-            write_atomic(out, document())
+            write_json(out, document(), indent=1)
         close = getattr(stream, "close", None)
         if close is not None:
             close()

@@ -52,6 +52,7 @@ import numpy.typing as npt
 
 from fws_planner.core import margin
 from fws_planner.core.angles import nearest_image, wrap_into
+from fws_planner.core.files import json_safe
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning import graph as fwgraph
 from fws_planner.planning.cells import PlannerCells, planner_cells
@@ -63,7 +64,7 @@ from fws_planner.planning.refine import (
     unwrap,
 )
 from fws_planner.planning.verify import pointwise_margin, verify_path
-from fws_planner.planning.waypoint import Waypoint, json_number
+from fws_planner.planning.waypoint import Waypoint
 
 if TYPE_CHECKING:
     from fws_planner.core.robot import RobotModel
@@ -127,7 +128,7 @@ class PlannedPath:
         return {
             "waypoints": [w.to_dict() for w in self.waypoints],
             "length_body": float(self.length_body),
-            "min_d_star": json_number(self.min_d_star),
+            "min_d_star": json_safe(float(self.min_d_star)),
             "weight": self.weight,
             "goal_q": [float(v) for v in self.goal_q],
             "goal_adjusted": bool(self.goal_adjusted),

@@ -22,14 +22,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from fws_planner.core.files import json_safe
+
 NAN2 = (math.nan, math.nan)
 NAN3 = (math.nan, math.nan, math.nan)
-
-
-def json_number(v: float) -> float | None:
-    """``v`` as a float for JSON, or None when it is not finite."""
-    v = float(v)
-    return v if math.isfinite(v) else None
 
 
 @dataclass(frozen=True)
@@ -78,10 +74,10 @@ class Waypoint:
         ``d_star`` (N); ``chart`` and ``t`` (s) when set. Unknown numbers are null."""
         out: dict[str, Any] = {
             "q": [float(v) for v in self.q],
-            "body": [json_number(v) for v in self.body],
-            "torques": [json_number(v) for v in self.torques],
-            "friction_ratio": [json_number(v) for v in self.friction_ratio],
-            "d_star": json_number(self.d_star),
+            "body": [json_safe(float(v)) for v in self.body],
+            "torques": [json_safe(float(v)) for v in self.torques],
+            "friction_ratio": [json_safe(float(v)) for v in self.friction_ratio],
+            "d_star": json_safe(float(self.d_star)),
         }
         if self.chart:
             out["chart"] = self.chart

@@ -85,7 +85,8 @@ def test_an_unwritable_out_exits_2(tmp_path, capsys):
     rc = run_cli(["--vary", "i_nd=0.5", "--depth", "3", "--no-progress",
                   "--out", str(blocker / "s.json")])
     err = capsys.readouterr().err.strip().splitlines()
-    assert rc == 2 and len(err) == 2 and "cannot write" in err[-1]
+    # refused before any work: one line, nothing computed
+    assert rc == 2 and len(err) == 1 and "cannot write" in err[0]
 
 
 def test_an_unreachable_scheduler_is_an_input_error():

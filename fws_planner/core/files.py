@@ -1,0 +1,96 @@
+"""Writing output files whole or not at all (a temporary file, fsync, then a rename).
+
+Every JSON document the package writes (``fws map``, ``plan``, ``gait``, ``sweep``,
+``bench``) goes through :func:`write_json`: a reader sees the old file or the new one,
+never half of one, and a failed write leaves no partial file behind.
+
+Examples
+--------
+>>> import json, tempfile
+>>> from pathlib import Path
+>>> out = Path(tempfile.mkdtemp()) / "sub" / "doc.json"
+>>> write_json(out, {"a": 1})
+>>> json.loads(out.read_text())
+{'a': 1}
+>>> write_json(out.parent, {"a": 1})
+Traceback (most recent call last):
+...
+fws_planner.exceptions.InputError: cannot write .../sub: it is a directory
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fws_planner.exceptions import InputError
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None (JSON has no NaN), recursively
+    through dicts, lists and tuples (tuples become lists); numpy scalars become floats.
+
+    Examples
+    --------
+    >>> json_safe({"a": float("nan"), "b": [1.5, float("inf")], "c": "x"})
+    {'a': None, 'b': [1.5, None], 'c': 'x'}
+    """
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value
+
+
+def write_json(path: str | Path, document: Mapping[str, Any], indent: int | None = None) -> None:
+    """Write ``document`` as JSON to ``path`` atomically (parent folders are created).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The output file.
+    document : mapping
+        A JSON-serialisable document.
+    indent : int, optional
+        JSON indentation (None: compact).
+
+    Raises
+    ------
+    InputError
+        If ``path`` is a directory or cannot be written (permissions, a full disk); no
+        partial file is left.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"cannot write {path}: it is a directory")
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "w") as fh:
+            json.dump(document, fh, indent=indent)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    except BaseException:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        raise

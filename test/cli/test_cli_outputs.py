@@ -1,0 +1,52 @@
+"""Every command that writes a document refuses a bad output path before the work, with one
+line and exit 2, and leaves no partial file; good outputs are written whole."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from fws_planner.cli import main
+
+COMMANDS = {
+    "map": ["map", "--params", "table1", "--depth", "3", "--out"],
+    "plan": ["plan", "--params", "table2", "--depth", "5", "--start-body", "0.8,0.55",
+             "--goal-body", "0.85,0.0", "--out"],
+    "gait": ["gait", "--params", "table3", "--climb", "0.2", "--depth", "5", "--out"],
+    "sweep": ["sweep", "--params", "table1", "--vary", "i_nd=0.5", "--depth", "3",
+              "--no-progress", "--out"],
+    "bench": ["bench", "--quick", "--json"],
+}
+
+
+def _run(argv, capsys):
+    rc = main(argv)
+    return rc, capsys.readouterr().err.strip().splitlines()
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_an_output_that_is_a_directory_is_refused_before_the_work(command, tmp_path, capsys):
+    rc, err = _run([*COMMANDS[command], str(tmp_path)], capsys)
+    assert rc == 2 and len(err) == 1, err
+    assert err[0].startswith(f"fws {command}: error:") and "is a directory" in err[0]
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_an_unwritable_folder_is_refused_before_the_work(command, tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    rc, err = _run([*COMMANDS[command], str(blocker / "x.json")], capsys)
+    assert rc == 2 and len(err) == 1 and "cannot write" in err[0], err
+    assert sorted(os.listdir(tmp_path)) == ["file"]
+
+
+@pytest.mark.parametrize("command", ["map", "plan", "gait"])
+def test_a_good_output_is_written_whole_with_no_temporary_file_left(command, tmp_path, capsys):
+    out = tmp_path / "deep" / "out.json"
+    rc, _ = _run([*COMMANDS[command], str(out)], capsys)
+    assert rc == 0
+    json.loads(out.read_text())
+    assert os.listdir(out.parent) == ["out.json"]
