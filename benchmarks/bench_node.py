@@ -26,7 +26,6 @@ import datetime
 import json
 import os
 import platform
-import random
 import signal
 import statistics
 import sys
@@ -34,118 +33,93 @@ import tempfile
 import time
 from pathlib import Path
 
+import psutil
+
+from fws_planner.bench import machine_info, replace_marked_block
+from fws_planner.planning.planner import resolve_body
+from fws_planner.planning.stance import Stance, reading_of
+from fws_planner.ros.harness import START_STANCE, Pair, fw_of, start_alone
+from fws_planner.ros.processes import private_domain
+from msg_adapters.joints import joint_state_to_msg
+from msg_adapters.paths import Endpoint, PlanRequest
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-import psutil  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from sensor_msgs.msg import JointState, MultiDOFJointState  # noqa: E402
-
-from fws_planner.bench.suite import machine_info, replace_marked_block  # noqa: E402
-from fws_planner.core.climber import PlanarClimber  # noqa: E402
-from fws_planner.core.tree import build_force_workspace  # noqa: E402
-from fws_planner.planning.planner import resolve_body  # noqa: E402
-from fws_planner.planning.stance import Stance, reading_of  # noqa: E402
-from fws_planner.ros.node import ROBOT_DEFAULTS, robot_params  # noqa: E402
-from fws_planner.ros.node_demo import PlannerClient, ros_env, start_process  # noqa: E402
-from msg_adapters.contacts import contacts_to_msg  # noqa: E402
-from msg_adapters.joints import joint_state_to_msg  # noqa: E402
-from msg_adapters.paths import Endpoint, PlanRequest  # noqa: E402
-
 START, END = "<!-- bench:ros:start -->", "<!-- bench:ros:end -->"
 DOC = ROOT / "docs" / "ros.md"
-ROBOT = robot_params(ROBOT_DEFAULTS)
 TARGETS = {"round_trip_ms": 50.0, "stance_to_fw_s": 1.5, "rss_mb": 300.0, "shutdown_s": 2.0}
+#: Heights of the right contact (m) of the stances published, each a new FW.
+HEIGHTS = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07]
 
 
 def stance_at(h: float) -> Stance:
-    return Stance("limb1", "limb2", 0.0, h)
+    """The mock's stance with the right contact at height ``h`` (m)."""
+    return Stance(START_STANCE.left, START_STANCE.right, 0.0, h)
 
 
-def publish_stance(pub, stance: Stance) -> None:
-    pub.publish(contacts_to_msg(list(stance.contacts(ROBOT.L))))
+def stance_to_fw(pair: Pair, heights: list[float], strict: bool) -> list[float]:
+    """Seconds from publishing each stance to its ``FW ready`` line (RuntimeError on none
+    if ``strict``)."""
+    out = []
+    for h in heights:
+        st = stance_at(h)
+        t0 = time.perf_counter()
+        k = pair.publish_stance(st)
+        line = pair.client.status_after(k, f"FW ready for {st.chart}", 60.0)
+        if strict and not line:
+            raise RuntimeError(f"no FW for h={h}:\n{pair.log()[-2000:]}")
+        out.append(time.perf_counter() - t0)
+        if strict:
+            time.sleep(0.2)
+    return out
 
 
-def wait_ready(client: PlannerClient, start: int, chart: str, timeout: float = 60.0):
-    line = client.status_after(start, f"FW ready for {chart}", timeout)
-    return line
+def round_trips(pair: Pair, calls: int) -> tuple[list[float], list[int]]:
+    """Round trips (s) and plan sizes of ``calls`` ~/plan calls on the cached FW of the
+    last stance published (after 5 warm-up calls)."""
+    st = stance_at(HEIGHTS[3])
+    fw = fw_of(st)
+    q = resolve_body(fw, (0.20, 0.15))
+    pub_joints = pair.client.publisher("joint_states")
+    time.sleep(1.0)  # discovery of the client's publisher
+    pub_joints.publish(joint_state_to_msg(reading_of(st, fw.model, q)))
+    time.sleep(0.3)
+    requests = [PlanRequest(Endpoint("world", 0.20, 0.15), Endpoint("world", 0.15, 0.20)),
+                PlanRequest(Endpoint("world", 0.15, 0.20), Endpoint("world", 0.20, 0.15)),
+                PlanRequest(None, Endpoint("world", 0.22, 0.16))]
+    rt, sizes = [], []
+    for i in range(calls + 5):
+        t0 = time.perf_counter()
+        resp = pair.client.plan(requests[i % len(requests)], timeout=30)
+        dt = time.perf_counter() - t0
+        if i >= 5:  # warm-up calls excluded
+            rt.append(dt)
+            sizes.append(len(resp.plan.poses))
+    return rt, sizes
 
 
 def run(calls: int) -> dict:
-    domain = random.SystemRandom().randint(101, 200)
-    env = ros_env(domain)
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", env["FASTRTPS_DEFAULT_PROFILES_FILE"])
+    """Every measure of the module docstring, on a planner started here."""
     tmp = Path(tempfile.mkdtemp(prefix="bench_node_"))
-    node = start_process("fws_planner.node",
-                         ["--ros-args", "-p", f"cache.directory:={tmp / 'cache'}",
-                          "-p", "cache.capacity:=16"], env, tmp / "node.log", "planner")
     out: dict = {"calls": calls, "load_average": os.getloadavg()[0]}
-    try:
-        with PlannerClient(domain, name="fws_bench_client") as client:
-            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            pub_stance = client.node.create_publisher(MultiDOFJointState, "/stance", latched)
-            pub_joints = client.node.create_publisher(JointState, "/joint_states", 10)
-            if not client.wait_for_services(60):
-                raise RuntimeError(f"node did not come up:\n{node.log()}")
-            proc = psutil.Process(node.pid)
-            out["rss_mb_idle"] = proc.memory_info().rss / 2**20
-            time.sleep(1.0)  # discovery of the client's publishers
-
-            # 1. stance -> ready FW, cold (each h new) and warm (h seen before)
-            cold, warm = [], []
-            heights = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07]
-            for h in heights:
-                st = stance_at(h)
-                k = len(client.snapshot("status"))
-                t0 = time.perf_counter()
-                publish_stance(pub_stance, st)
-                if not wait_ready(client, k, st.chart):
-                    raise RuntimeError(f"no FW for h={h}:\n{node.log()[-2000:]}")
-                cold.append(time.perf_counter() - t0)
-                time.sleep(0.2)
-            for h in heights[:4]:
-                st = stance_at(h)
-                k = len(client.snapshot("status"))
-                t0 = time.perf_counter()
-                publish_stance(pub_stance, st)
-                wait_ready(client, k, st.chart)
-                warm.append(time.perf_counter() - t0)
-            time.sleep(0.5)
-            out["stance_to_fw_cold_s"] = cold
-            out["stance_to_fw_warm_s"] = warm
-            out["rss_mb_8_fws"] = proc.memory_info().rss / 2**20
-
-            # 2. round trip of ~/plan on the cached FW of h = 0 (the last stance published)
-            st = stance_at(heights[3])
-            model = PlanarClimber(st.params_for(ROBOT))
-            fw = build_force_workspace(model, depth=6)
-            q = resolve_body(fw, (0.20, 0.15))
-            pub_joints.publish(joint_state_to_msg(reading_of(st, model, q)))
-            time.sleep(0.3)
-            requests = [PlanRequest(Endpoint("world", 0.20, 0.15), Endpoint("world", 0.15, 0.20)),
-                        PlanRequest(Endpoint("world", 0.15, 0.20), Endpoint("world", 0.20, 0.15)),
-                        PlanRequest(None, Endpoint("world", 0.22, 0.16))]
-            rt, sizes = [], []
-            for i in range(calls + 5):
-                t0 = time.perf_counter()
-                resp = client.plan(requests[i % len(requests)], timeout=30)
-                dt = time.perf_counter() - t0
-                if i >= 5:  # warm-up calls excluded
-                    rt.append(dt)
-                    sizes.append(len(resp.plan.poses))
-            out["round_trip_ms"] = [1e3 * v for v in rt]
-            out["round_trip_poses"] = sizes
-            out["rss_mb_after_plans"] = proc.memory_info().rss / 2**20
-
+    with start_alone(tmp, {"cache.capacity": 16}, 60.0, private_domain(),
+                     "fws_bench_client") as pair:
+        proc = psutil.Process(pair.planner.pid)
+        out["rss_mb_idle"] = proc.memory_info().rss / 2**20
+        # 1. stance -> ready FW, cold (each h new) and warm (h seen before)
+        out["stance_to_fw_cold_s"] = stance_to_fw(pair, HEIGHTS, strict=True)
+        out["stance_to_fw_warm_s"] = stance_to_fw(pair, HEIGHTS[:4], strict=False)
+        time.sleep(0.5)
+        out["rss_mb_8_fws"] = proc.memory_info().rss / 2**20
+        # 2. round trip of ~/plan on the cached FW of the last stance published
+        rt, sizes = round_trips(pair, calls)
+        out["round_trip_ms"] = [1e3 * v for v in rt]
+        out["round_trip_poses"] = sizes
+        out["rss_mb_after_plans"] = proc.memory_info().rss / 2**20
         # 3. shutdown
-        t0 = time.perf_counter()
-        node.send(signal.SIGINT)
-        code = node.popen.wait(15)
-        out["shutdown_s"] = time.perf_counter() - t0
+        pair.client.close()
+        code, seconds = pair.planner.interrupt(signal.SIGINT, 15.0)
+        out["shutdown_s"] = seconds
         out["exit_code"] = code
-    finally:
-        node.stop(5.0)
     return out
 
 

@@ -22,12 +22,11 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState, MultiDOFJointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
@@ -37,6 +36,7 @@ from fws_planner.core.climber import PlanarClimber
 from fws_planner.exceptions import FwsError, InputError, ParameterError
 from fws_planner.planning.chart_path import TrajectorySegment
 from fws_planner.planning.stance import (
+    LIMBS,
     Stance,
     chain,
     parse_chart,
@@ -45,14 +45,9 @@ from fws_planner.planning.stance import (
     reading_of,
     stance_after_transfer,
 )
-from fws_planner.ros.node import (
-    ROBOT_DEFAULTS,
-    ROBOT_DOC,
-    config_defaults,
-    robot_params,
-    spin_main,
-    typed_like,
-)
+from fws_planner.ros.inputs import chart_limbs
+from fws_planner.ros.runtime import latched, spin_main
+from fws_planner.ros.settings import ROBOT_DEFAULTS, declare_parameters, robot_params
 from msg_adapters.contacts import contacts_to_msg
 from msg_adapters.joints import joint_state_to_msg
 from msg_adapters.load import load_to_msg
@@ -65,11 +60,11 @@ MAX_START_JUMP, MAX_TRANSFER_MOVE = 0.05, 1e-3
 
 #: The mock's own parameters: name -> (default, description).
 MOCK_DEFAULTS = {
-    "limbs": (["limb1", "limb2", "limb3"], "names of the robot's limbs"),
+    "limbs": (list(LIMBS), "names of the robot's limbs"),
     "pose": (1, "pose P of the right limb: 1 elbow-down, 2 elbow-up"),
     "left_elbow": ("down", "branch of the left limb for start_body: down or up"),
-    "stance.left_limb": ("limb1", "limb on the left wall at start"),
-    "stance.right_limb": ("limb2", "limb on the right wall at start"),
+    "stance.left_limb": (LIMBS[0], "limb on the left wall at start"),
+    "stance.right_limb": (LIMBS[1], "limb on the right wall at start"),
     "stance.y_left": (0.0, "height of the left contact in world (m)"),
     "stance.y_right": (0.0, "height of the right contact in world (m)"),
     "start_body": ([0.20, 0.15], "body position at start, in world (m)"),
@@ -93,16 +88,9 @@ class Motion:
 class MockClimber(Node):
     """Publishes a robot's stance, load and joint state; executes trajectories."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        shipped = config_defaults(NODE_NAME)
-        for key, default in ROBOT_DEFAULTS.items():
-            name = f"robot.{key}"
-            self.declare_parameter(name, typed_like(shipped.get(name, default), default),
-                                   ParameterDescriptor(description=ROBOT_DOC[key]))
-        for name, (default, doc) in MOCK_DEFAULTS.items():
-            self.declare_parameter(name, typed_like(shipped.get(name, default), default),
-                                   ParameterDescriptor(description=doc))
+        declare_parameters(self, NODE_NAME, MOCK_DEFAULTS)
         p = self.get_parameter
         self.robot = robot_params({k: p(f"robot.{k}").value for k in ROBOT_DEFAULTS})
         self.limbs = tuple(p("limbs").value)
@@ -127,10 +115,8 @@ class MockClimber(Node):
         self.current: Motion | None = None
         self.transfers = 0
 
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_stance = self.create_publisher(MultiDOFJointState, "stance", latched)
-        self.pub_load = self.create_publisher(WrenchStamped, "load", latched)
+        self.pub_stance = self.create_publisher(MultiDOFJointState, "stance", latched())
+        self.pub_load = self.create_publisher(WrenchStamped, "load", latched())
         self.pub_joints = self.create_publisher(JointState, "joint_states", 10)
         self.create_subscription(JointTrajectory, p("trajectory_topic").value,
                                  self.on_trajectory, 10)
@@ -153,6 +139,7 @@ class MockClimber(Node):
 
     # ------------------------------------------------------------- publishing
     def publish_stance(self) -> None:
+        """Publish the stance (contacts in ``world``) and the load (the weight, N)."""
         try:
             self.pub_stance.publish(contacts_to_msg(self.stance.contacts(self.robot.L),
                                                     self._header()))
@@ -161,15 +148,16 @@ class MockClimber(Node):
             self.get_logger().error(f"cannot publish the stance: {exc}")
 
     def publish_joints(self) -> None:
+        """Publish the joint angles (rad) of the active pair."""
         self.pub_joints.publish(joint_state_to_msg(reading_of(self.stance, self.model, self.q),
                                                    self._header()))
 
     # ------------------------------------------------------------- trajectories
     def on_trajectory(self, msg: JointTrajectory) -> None:
+        """Queue a trajectory segment (one starting at 0 replaces what is queued)."""
         try:
             seg = trajectory_from_msg(msg)
-            chart = parse_chart(seg.chart)
-            if chart is None or any(n not in self.limbs for n in chart):
+            if chart_limbs(seg.chart, self.limbs) is None:
                 raise InputError(f"trajectory in frame {seg.chart!r}, not a chart of my limbs")
             if seg.positions.shape[1] != 3:
                 raise InputError("trajectory must give the three joints of the pair")
@@ -230,6 +218,7 @@ class MockClimber(Node):
         m.qs = qs
 
     def step(self) -> None:
+        """One execution step (the ``rate`` timer): start or advance a segment, publish."""
         try:
             now = self._now()
             if self.current is None and self.queue and self.queue[0].start <= now:
@@ -257,6 +246,7 @@ class MockClimber(Node):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the mock climber until SIGINT or SIGTERM; the exit status."""
     return spin_main(MockClimber, argv, threads=2)
 
 

@@ -24,122 +24,50 @@ import json
 import os
 import signal
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pytest
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from ros_support import (
-    ROBOT,
-    START_BODY,
-    START_STANCE,
-    leftover_processes,
-    model_of,
-    ros_arguments,
-    stance_of,
-    start_pair,
-    stop_pair,
-    timed_stop,
-    wrapped,
-)
-from sensor_msgs.msg import MultiDOFJointState
 
 from fws_planner.core import margin
+from fws_planner.core.angles import wrapped_difference
 from fws_planner.core.bodyspace import body_map
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.exceptions import FwsError
 from fws_planner.planning import planner
 from fws_planner.planning.cache import FORMAT_VERSION, FwCache, _checksum, cache_key
 from fws_planner.planning.stance import Stance, pose_from_joint_angles, q_from_joint_angles
-from fws_planner.ros.node_demo import (
-    DEMO_GOAL,
-    PlannerClient,
-    RosProcess,
-    joint_error,
-    ros_env,
-    start_process,
+from fws_planner.ros.client import joint_error
+from fws_planner.ros.harness import (
+    START_BODY,
+    START_STANCE,
+    Pair,
+    model_of,
+    stance_of,
+    start_alone,
+    start_pair,
 )
-from msg_adapters.contacts import contacts_to_msg
-from msg_adapters.diagnostics import diagnostics_from_msg
+from fws_planner.ros.node_demo import DEMO_GOAL
+from fws_planner.ros.processes import leftover_processes, ros_arguments, ros_env, start_process
 from msg_adapters.grid import occupancy_from_body_map, occupancy_from_msg
 from msg_adapters.paths import Endpoint, PlanRequest, chart_path_from_msg
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 
-L = ROBOT.L
 CHART = START_STANCE.chart
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 # ----------------------------------------------------------------- the node alone + a client
-@dataclass
-class Alone:
-    """A planner process with no mock: the test's client plays the robot."""
-
-    planner: RosProcess
-    client: PlannerClient
-    cache: Path
-    pub_stance: object = None
-    pids: set[int] = field(default_factory=set)
-
-    def log(self) -> str:
-        return self.planner.log()
-
-    def publish_stance(self, stance: Stance) -> int:
-        """Publish ``stance``; the index of the status lines that follow."""
-        k = len(self.client.snapshot("status"))
-        self.pub_stance.publish(contacts_to_msg(list(stance.contacts(L))))
-        return k
-
-
-def start_alone(logs: Path, params: dict[str, object]) -> Alone:
-    cache = logs / "cache"
-    planner_ = start_process("fws_planner.node",
-                             ros_arguments({"cache.directory": str(cache), **params}),
-                             ros_env(), logs / "planner.log", "planner")
-    a = Alone(planner_, PlannerClient(name="fws_fault_client"), cache, pids={planner_.pid})
-    a.pub_stance = a.client.node.create_publisher(MultiDOFJointState, "/stance", LATCHED)
-    ok = a.client.wait_for_services(90) and a.client.wait_for(
-        lambda: a.pub_stance.get_subscription_count() > 0 and hears_status(a.client), 30)
-    if not ok:
-        stop_alone(a)
-        raise RuntimeError(f"the planner did not come up\n{a.log()[-3000:]}")
-    return a
-
-
-def hears_status(client: PlannerClient) -> bool:
-    """The client's ~/status subscription is matched (else the first lines are lost)."""
-    return any(sub.topic_name == f"{client.planner}/status" and sub.get_publisher_count() > 0
-               for sub in client.node.subscriptions)
-
-
-def stop_alone(a: Alone) -> int | None:
-    a.client.close()
-    return a.planner.stop(5.0)
-
-
 @pytest.fixture
-def alone_factory(tmp_path):
-    """start(params) -> Alone; everything started is stopped, even on failure."""
-    started: list[Alone] = []
+def alone_factory(tmp_path, launched):
+    """start(params) -> a Pair without a mock (the test's client plays the robot); everything
+    started is stopped, even on failure."""
 
-    def start(params: dict[str, object], logs: Path | None = None) -> Alone:
+    def start(params: dict[str, object], logs: Path | None = None) -> Pair:
         logs = logs or tmp_path
         logs.mkdir(parents=True, exist_ok=True)
-        a = start_alone(logs, params)
-        started.append(a)
-        return a
-    yield start
-    for a in started:
-        stop_alone(a)
-        assert not leftover_processes(a.pids)
-
-
-def diagnostics(client: PlannerClient) -> dict[str, str]:
-    d = client.snapshot("diagnostics")
-    return dict(diagnostics_from_msg(d)[0].values) if d is not None and d.status else {}
+        return launched(start_alone, logs, params, client_name="fws_fault_client")
+    return start
 
 
 def library_raster(stance: Stance, depth: int = 6, pose: int = 1):
@@ -155,13 +83,8 @@ def same_raster(msg, want) -> bool:
 
 # ================================================================= (a) the mock killed
 @pytest.fixture
-def pair(tmp_path):
-    p = start_pair(tmp_path, {"body_speed": 0.02, "diagnostics_period": 0.5})
-    try:
-        yield p
-    finally:
-        stop_pair(p)
-        assert not leftover_processes(p.pids)
+def pair(tmp_path, launched):
+    return launched(start_pair, tmp_path, {"body_speed": 0.02, "diagnostics_period": 0.5})
 
 
 def mock_q(client, stance: Stance) -> np.ndarray:
@@ -198,11 +121,11 @@ def test_mock_killed_mid_trajectory_and_restarted(pair, tmp_path):
     # ... the node keeps its last good stance, FW and joint state, and keeps answering
     assert pair.planner.alive()
     assert same_raster(c.get_map().map, map0)
-    d = diagnostics(c)
+    d = c.diagnostic_values()
     assert d["stance"] == CHART and d["building"] == "False" and d["bugs"] == "0"
     resp = c.plan(PlanRequest(None, Endpoint("world", *START_BODY)))  # from where it died
     cp = chart_path_from_msg(resp.plan)
-    assert cp.points and np.max(np.abs(wrapped(np.array(cp.points[0].q) - q_dead))) < 1e-6
+    assert cp.points and np.max(np.abs(wrapped_difference(cp.points[0].q, q_dead))) < 1e-6
     assert margin.feasible(fw0.model, np.array([p.q for p in cp.points])).all()
     assert not [s for s in c.snapshot("status")[k:] if "refused" in s or "BUG" in s]
 
@@ -218,22 +141,23 @@ def test_mock_killed_mid_trajectory_and_restarted(pair, tmp_path):
     fw1, raster1 = library_raster(new_stance)
     assert c.wait_for(lambda: same_raster(c.get_map().map, raster1), 20), pair.logs_text()
     q_new = planner.resolve_body(fw1, (new_body[0], new_body[1] - new_stance.y_left))
-    assert c.wait_for(lambda: np.max(np.abs(wrapped(mock_q(c, new_stance) - q_new))) < 1e-9,
-                      20), "the new mock stays at its start until it gets a plan"
+    assert c.wait_for(
+        lambda: np.max(np.abs(wrapped_difference(mock_q(c, new_stance), q_new))) < 1e-9,
+        20), "the new mock stays at its start until it gets a plan"
     goal = (0.15, 0.22)
     n_traj = len(c.snapshot("trajectories"))
     resp = c.plan(PlanRequest(None, Endpoint("world", *goal)))
     cp = chart_path_from_msg(resp.plan)
     assert cp.points, pair.logs_text()
     qs = np.array([p.q for p in cp.points])
-    assert np.max(np.abs(wrapped(qs[0] - q_new))) < 2e-3  # from the new robot's state
+    assert np.max(np.abs(wrapped_difference(qs[0], q_new))) < 2e-3  # from the new robot's state
     assert new_stance.to_world(fw1.model.body_position(qs[-1])) == pytest.approx(goal, abs=1e-6)
     assert margin.feasible(fw1.model, qs).all()
     assert c.wait_for(lambda: len(c.snapshot("trajectories")) > n_traj, 10)
     assert c.wait_for(lambda: joint_error(c) < 1e-3, cp.duration + 15, 0.05), pair.logs_text()
     body = fw1.model.body_position(mock_q(c, new_stance))
     assert new_stance.to_world(body) == pytest.approx(goal, abs=1e-3)
-    assert diagnostics(c).get("bugs") == "0"
+    assert c.diagnostic_values().get("bugs") == "0"
 
 
 # ================================================================= (b) a stale build
@@ -264,7 +188,7 @@ def test_a_build_interrupted_by_a_stance_change_is_never_served(alone_factory):
     time.sleep(1.0)
     lines = c.snapshot("status")[k:]
     assert not [s for s in lines if f"FW ready for {old.chart}" in s or "BUG" in s], lines
-    d = c.wait_for(lambda: diagnostics(c) or None, 5)
+    d = c.wait_for(lambda: c.diagnostic_values() or None, 5)
     assert int(d["stale_dropped"]) >= 1 and d["stance"] == new.chart
     assert same_raster(c.get_map().map, want)  # and later still
 
@@ -345,10 +269,10 @@ def test_bad_files_in_the_cache_are_detected_rebuilt_and_not_loaded(alone_factor
         assert f"ignoring {paths[name]}: {why}" in log, (name, log[-3000:])
 
     def counted():
-        d = diagnostics(c)
+        d = c.diagnostic_values()
         return d if d.get("fw_cache.builds") == str(len(SPOILERS)) else None
     d = c.wait_for(counted, 10)
-    assert d and d["fw_cache.disk_hits"] == "1", diagnostics(c)
+    assert d and d["fw_cache.disk_hits"] == "1", c.diagnostic_values()
     # every bad file was replaced by a sound one; nothing else is in the directory
     check = FwCache(16, cache_dir)
     for name, st_ in stances.items():
@@ -374,7 +298,7 @@ def test_sigint_during_a_build_exits_cleanly_and_leaves_a_sound_cache(alone_fact
     else:
         time.sleep(delay)
     done = any("FW ready" in s for s in a.client.snapshot("status")[k:])
-    code, seconds = timed_stop(a.planner, signal.SIGINT)
+    code, seconds = a.planner.interrupt(signal.SIGINT)
     when = "once the FW was ready" if delay == "ready" else f"{delay} s into the build"
     print(f"SIGINT {when} (depth {depth}, FW ready before it: {done}): exit {code} after "
           f"{seconds:.2f} s")

@@ -29,29 +29,26 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import re
-import threading
 from collections import Counter
 
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import Transform, Vector3, Wrench, WrenchStamped
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.errors import InvalidArgument
+from inproc import start_node, stop_node
 from nav_msgs.srv import GetMap, GetPlan
-from rclpy.context import Context
-from rclpy.parameter import Parameter
-from ros_support import ROBOT, START_BODY, START_STANCE, model_of
 from sensor_msgs.msg import JointState, MultiDOFJointState
 
 from fws_planner.core import margin
-from fws_planner.core.tree import build_force_workspace, wrap_into
+from fws_planner.core.angles import wrap_into, wrapped_difference
+from fws_planner.core.tree import build_force_workspace
 from fws_planner.planning import planner
-from fws_planner.planning.stance import Stance, parse_chart, q_from_reading, reading_of
-from fws_planner.ros.node import MAX_HEIGHT, PlannerNode, robot_joint_names
+from fws_planner.planning.stance import LIMBS, Stance, parse_chart, q_from_reading, reading_of
+from fws_planner.ros.harness import ROBOT, START_BODY, START_STANCE, model_of
+from fws_planner.ros.inputs import MAX_HEIGHT, robot_joint_names
 from fws_planner.ros.node_demo import DEMO_GOAL
 from msg_adapters.contacts import contacts_to_msg
 from msg_adapters.joints import joint_state_from_msg, joint_state_to_msg
@@ -65,7 +62,6 @@ FUZZ = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                       HealthCheck.filter_too_much])
 #: Examples per parametrisation: built around one defect, and without any.
 DEFECT_EXAMPLES, VALID_EXAMPLES = 15, 50
-LIMBS = ("limb1", "limb2", "limb3")
 L = ROBOT.L
 WALL_TOL = 0.005  # the node's wall_tolerance (default)
 CHART = START_STANCE.chart
@@ -80,55 +76,14 @@ FEASIBLE_BODIES = [START_BODY, DEMO_GOAL, (0.22, 0.16), (0.12, 0.22)]
 
 
 # ----------------------------------------------------------------- the node in this process
-class Recorded:
-    """The node's ~/status lines as said (thread-safe: the builder thread says them too)."""
-
-    def __init__(self, node: PlannerNode) -> None:
-        self.lines: list[str] = []
-        self._lock = threading.Lock()
-        say = node.say
-
-        def recording_say(level, line):
-            with self._lock:
-                self.lines.append(line)
-            say(level, line)
-        node.say = recording_say
-
-    def since(self, k: int) -> list[str]:
-        with self._lock:
-            return list(self.lines[k:])
-
-    def __len__(self) -> int:
-        with self._lock:
-            return len(self.lines)
-
-
-def make_node(cache_dir, **params) -> tuple[PlannerNode, Context]:
-    ctx = Context()
-    domain = int(os.environ["ROS_DOMAIN_ID"]) % 100 + 101  # never the session's DDS domain
-    rclpy.init(context=ctx, domain_id=domain,
-               signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    overrides = [Parameter("cache.directory", value=str(cache_dir)),
-                 *(Parameter(k, value=v) for k, v in params.items())]
-    node = PlannerNode(context=ctx, parameter_overrides=overrides)
-    node.rec = Recorded(node)
-    return node, ctx
-
-
-def close_node(node: PlannerNode, ctx: Context) -> None:
-    node.close()
-    node.destroy_node()
-    rclpy.try_shutdown(context=ctx)
-
-
 @pytest.fixture(scope="module")
 def node(tmp_path_factory):
-    n, ctx = make_node(tmp_path_factory.mktemp("fuzz") / "cache", build_timeout=5.0)
+    n, ctx = start_node(tmp_path_factory.mktemp("fuzz") / "cache", build_timeout=5.0)
     try:
         reset(n)
         yield n
     finally:
-        close_node(n, ctx)
+        stop_node(n, ctx)
 
 
 REF_FW = {}
@@ -210,14 +165,10 @@ def assert_still_plans_correctly(node) -> None:
     got = np.array([p.q for p in cp.points])
     ref = np.array([w.q for w in want.waypoints])
     assert got.shape == ref.shape
-    assert np.max(np.abs(wrapped(got - ref))) < 1e-9
+    assert np.max(np.abs(wrapped_difference(got, ref))) < 1e-9
     mresp, lines = call(node, node.srv_get_map, GetMap.Request(), GetMap.Response())
     assert mresp.map.info.width > 0 and not refusals(lines)
     assert node.counters["bugs"] == 0
-
-
-def wrapped(d):
-    return (np.asarray(d, dtype=float) + np.pi) % (2 * np.pi) - np.pi
 
 
 def is_valid(primary: str | None) -> bool:
@@ -274,27 +225,9 @@ def off_wall_x() -> st.SearchStrategy[float]:
                      st.floats(L + 2 * WALL_TOL, 1e3), st.floats(-1e3, -2 * WALL_TOL))
 
 
-@st.composite
-def stance_cases(draw, primary: str | None):
-    """(message, defects, contacts) - contacts as [limb, [x, y, z], force or None]."""
-    left, right, third = draw(st.permutations(LIMBS))
-    yl = draw(st.sampled_from([0.0, 0.25, -0.1]))
-    h = draw(st.sampled_from([0.0, 0.03, -0.05]))
-    jitter = st.floats(-WALL_TOL / 2, WALL_TOL / 2)
-    contacts = [[left, [draw(jitter), yl, 0.0], None],
-                [right, [L + draw(jitter), yl + h, draw(jitter)], None]]
-    defects = with_secondary(draw, primary, STANCE_DEFECTS)
-    if draw(st.booleans()) and not defects & {"too_high", "too_far"}:
-        # a limb being placed, on either wall (which one is loaded: forces, previous, lower)
-        contacts.append([third, [draw(st.sampled_from([0.0, L])),
-                                 yl + draw(st.sampled_from([-0.05, 0.05])), 0.0], None])
-    if draw(st.booleans()) or "nonfinite_force" in defects:
-        for c in contacts:
-            c[2] = [draw(st.floats(-100, 100)) for _ in range(3)]
-    frame = draw(st.sampled_from(["world", ""]))
-    n_transforms = n_wrenches = None
-    # value defects first, structural ones after (each leaves at least one defect standing)
-    i = draw(st.integers(0, len(contacts) - 1))
+def spoil_contact_values(draw, contacts: list, defects: set[str], i: int, yl: float) -> None:
+    """The value and name defects of ``defects``, made in ``contacts`` (in place); ``i``
+    is the contact spoilt where one contact is."""
     if "too_high" in defects:
         contacts[draw(st.integers(0, 1))][1][1] = draw(st.one_of(
             HUGE.filter(lambda v: abs(v) > MAX_HEIGHT), st.floats(1.01e6, 1e12)))
@@ -317,6 +250,12 @@ def stance_cases(draw, primary: str | None):
         contacts[i][0] = draw(junk(LIMBS))
     if "twice" in defects:
         contacts[(i + 1) % len(contacts)][0] = contacts[i][0]
+
+
+def spoil_structure(draw, contacts: list, defects: set[str], frame: str):
+    """The structural defects of ``defects``: (contacts, number of transforms and of
+    wrenches to give (None: as many as contacts), frame)."""
+    n_transforms = n_wrenches = None
     if "few" in defects:
         contacts = contacts[:draw(st.integers(0, 1))]
     if "transforms" in defects:
@@ -325,7 +264,13 @@ def stance_cases(draw, primary: str | None):
         n_wrenches = draw(st.integers(1, 5).filter(lambda n: n != len(contacts)))
     if "frame" in defects:
         frame = draw(junk_frame())
+    return contacts, n_transforms, n_wrenches, frame
 
+
+def stance_message_of(contacts: list, frame: str, n_transforms: int | None,
+                      n_wrenches: int | None) -> MultiDOFJointState:
+    """The stance message of ``contacts``, with ``n_transforms`` points and ``n_wrenches``
+    forces if given (padded or cut)."""
     msg = MultiDOFJointState()
     msg.header.frame_id = frame
     msg.joint_names = [c[0] for c in contacts]
@@ -339,7 +284,32 @@ def stance_cases(draw, primary: str | None):
         forces = (forces + [[1.0, 0.0, 0.0]] * 5)[:n_wrenches]
     for f in forces:
         msg.wrench.append(Wrench(force=Vector3(x=f[0], y=f[1], z=f[2])))
-    return msg, defects, contacts
+    return msg
+
+
+@st.composite
+def stance_cases(draw, primary: str | None):
+    """(message, defects, contacts) - contacts as [limb, [x, y, z], force or None]."""
+    left, right, third = draw(st.permutations(LIMBS))
+    yl = draw(st.sampled_from([0.0, 0.25, -0.1]))
+    h = draw(st.sampled_from([0.0, 0.03, -0.05]))
+    jitter = st.floats(-WALL_TOL / 2, WALL_TOL / 2)
+    contacts = [[left, [draw(jitter), yl, 0.0], None],
+                [right, [L + draw(jitter), yl + h, draw(jitter)], None]]
+    defects = with_secondary(draw, primary, STANCE_DEFECTS)
+    if draw(st.booleans()) and not defects & {"too_high", "too_far"}:
+        # a limb being placed, on either wall (which one is loaded: forces, previous, lower)
+        contacts.append([third, [draw(st.sampled_from([0.0, L])),
+                                 yl + draw(st.sampled_from([-0.05, 0.05])), 0.0], None])
+    if draw(st.booleans()) or "nonfinite_force" in defects:
+        for c in contacts:
+            c[2] = [draw(st.floats(-100, 100)) for _ in range(3)]
+    frame = draw(st.sampled_from(["world", ""]))
+    # value defects first, structural ones after (each leaves at least one defect standing)
+    i = draw(st.integers(0, len(contacts) - 1))
+    spoil_contact_values(draw, contacts, defects, i, yl)
+    contacts, n_transforms, n_wrenches, frame = spoil_structure(draw, contacts, defects, frame)
+    return stance_message_of(contacts, frame, n_transforms, n_wrenches), defects, contacts
 
 
 def check_stance(node, case) -> str:
@@ -546,7 +516,7 @@ def check_joint_state(node, case) -> str:
     if not cp.points:
         return assert_refused(lines, PLANNER_REASONS)
     qs = np.array([p.q for p in cp.points])
-    assert np.max(np.abs(wrapped(qs[0] - wrap_into(active.model, q0)))) < 1e-9
+    assert np.max(np.abs(wrapped_difference(qs[0], wrap_into(active.model, q0)))) < 1e-9
     assert margin.feasible(active.model, qs).all()
     return outcome("taken, and a plan from it answered")
 
@@ -698,20 +668,20 @@ def check_valid_plan(node, req: GetPlan.Request, resp, lines) -> str:
     s, g = req.start, req.goal
     if s.header.frame_id == "":
         q0 = q_from_reading(node._joint, active.stance, model)
-        assert np.max(np.abs(wrapped(qs[0] - q0))) < 1e-9
+        assert np.max(np.abs(wrapped_difference(qs[0], q0))) < 1e-9
     elif s.header.frame_id == "world":
         assert model.body_position(qs[0]) == pytest.approx(
             [s.pose.position.x, s.pose.position.y], abs=1e-6)
     else:
         q0 = wrap_into(model, np.array([s.pose.position.x, s.pose.position.y]))
-        assert np.max(np.abs(wrapped(qs[0] - q0))) < 1e-9
+        assert np.max(np.abs(wrapped_difference(qs[0], q0))) < 1e-9
     if g.header.frame_id == "world":
         goal_body = np.array([g.pose.position.x, g.pose.position.y])
     else:
         goal_q = wrap_into(model, np.array([g.pose.position.x, g.pose.position.y]))
         goal_body = model.body_position(goal_q)
         if req.tolerance == 0:
-            assert np.max(np.abs(wrapped(qs[-1] - goal_q))) < 1e-9
+            assert np.max(np.abs(wrapped_difference(qs[-1], goal_q))) < 1e-9
     off = float(np.hypot(*(model.body_position(qs[-1]) - goal_body)))
     assert off <= float(req.tolerance) + 1e-6
     return outcome("plan answered")
@@ -773,7 +743,7 @@ def test_plan_fuzz_leaves_a_node_that_plans_and_climbs_correctly(node):
 def test_requests_before_any_stance_get_an_empty_answer_with_the_reason(tmp_path):
     """GetMap.Request has no fields: what varies is the node's state. With no stance yet,
     ~/get_force_workspace and ~/plan answer empty after build_timeout, saying why."""
-    n, ctx = make_node(tmp_path / "cache", build_timeout=0.2)
+    n, ctx = start_node(tmp_path / "cache", build_timeout=0.2)
     try:
         resp, lines = call(n, n.srv_get_map, GetMap.Request(), GetMap.Response())
         assert resp.map.info.width == 0 and len(resp.map.data) == 0
@@ -791,4 +761,4 @@ def test_requests_before_any_stance_get_an_empty_answer_with_the_reason(tmp_path
         resp, lines = call(n, n.srv_plan, req, GetPlan.Response())
         assert len(resp.plan.poses) >= 2 and not refusals(lines)
     finally:
-        close_node(n, ctx)
+        stop_node(n, ctx)

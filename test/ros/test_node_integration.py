@@ -22,35 +22,18 @@ import types
 
 import numpy as np
 import pytest
-import rclpy
 import yaml
-from geometry_msgs.msg import WrenchStamped
+from inproc import start_node, stop_node
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import SetParameters
-from rclpy.context import Context
 from rclpy.parameter import Parameter
-from ros_support import (
-    INF,
-    NAN,
-    ROBOT,
-    START_BODY,
-    START_STANCE,
-    joint_msg,
-    leftover_processes,
-    load_msg,
-    model_of,
-    stance_msg,
-    stance_of,
-    start_pair,
-    stop_pair,
-    timed_stop,
-    wrapped,
-)
-from sensor_msgs.msg import JointState, MultiDOFJointState
 
 import fws_planner.ros.node as node_mod
+import fws_planner.ros.services as services_mod
+import fws_planner.ros.settings as settings_mod
 from fws_planner.core import margin
+from fws_planner.core.angles import wrapped_difference
 from fws_planner.core.bodyspace import body_map
 from fws_planner.core.params import config_dir
 from fws_planner.core.robot import FEASIBLE
@@ -63,9 +46,25 @@ from fws_planner.planning.stance import (
     pose_from_joint_angles,
     reading_of,
 )
+from fws_planner.ros.client import joint_error
+from fws_planner.ros.harness import (
+    INF,
+    NAN,
+    ROBOT,
+    START_BODY,
+    START_STANCE,
+    input_publishers,
+    joint_msg,
+    load_msg,
+    model_of,
+    stance_msg,
+    stance_of,
+    start_pair,
+)
 from fws_planner.ros.mock_climber import MOCK_DEFAULTS
-from fws_planner.ros.node import NODE_DEFAULTS, ROBOT_DEFAULTS, PlannerNode, default_values
-from fws_planner.ros.node_demo import DEMO_GOAL, joint_error
+from fws_planner.ros.node_demo import DEMO_GOAL
+from fws_planner.ros.processes import leftover_processes
+from fws_planner.ros.settings import NODE_DEFAULTS, ROBOT_DEFAULTS, default_values
 from msg_adapters.contacts import contacts_to_msg
 from msg_adapters.grid import occupancy_from_body_map, occupancy_from_msg
 from msg_adapters.joints import joint_state_to_msg
@@ -100,13 +99,11 @@ def library_fw(stance: Stance, pose: int = 1, depth: int = 6):
 def pair(tmp_path_factory):
     logs = tmp_path_factory.mktemp("ros_pair")
     p = start_pair(logs, PLANNER_PARAMS)
-    n = p.client.node
-    p.pub_stance = n.create_publisher(MultiDOFJointState, "/stance", 10)
-    p.pub_load = n.create_publisher(WrenchStamped, "/load", 10)
-    p.pub_joints = n.create_publisher(JointState, "/joint_states", 10)
-    p.set_params = n.create_client(SetParameters, "/fws_planner/set_parameters")
+    pubs = input_publishers(p.client)
+    p.pub_stance, p.pub_load, p.pub_joints = (pubs[k] for k in ("stance", "load", "joint_states"))
+    p.set_params = p.client.node.create_client(SetParameters, "/fws_planner/set_parameters")
     yield p
-    stop_pair(p)
+    p.stop()
     assert not leftover_processes(p.pids)
 
 
@@ -176,14 +173,14 @@ def test_plan_to_a_body_goal_matches_library(pair):
     assert np.all((qs >= -np.pi) & (qs < np.pi))
     assert margin.feasible(model, qs).all()
     assert planner.verify_path(model, np.unwrap(qs, axis=0), 64) > 0
-    assert np.max(np.abs(wrapped(qs[0] - q_now))) < 2e-3  # from the mock's joint state
+    assert np.max(np.abs(wrapped_difference(qs[0], q_now))) < 2e-3  # from the mock's joint state
     assert model.body_position(qs[-1]) == pytest.approx(DEMO_GOAL, abs=1e-6)
 
     assert c.wait_for(lambda: len(c.snapshot("trajectories")) > n_traj, 10)
     seg = trajectory_from_msg(c.snapshot("trajectories")[-1])
     assert seg.chart == CHART and seg.joint_names == START_STANCE.joint_names
     assert seg.start == 0.0 and np.all(np.diff(seg.times) > 0)
-    assert np.max(np.abs(wrapped(seg.positions - joint_angles(model, qs)))) < 1e-9
+    assert np.max(np.abs(wrapped_difference(seg.positions, joint_angles(model, qs)))) < 1e-9
     res = margin.evaluate(model, qs)
     tau = model.contact_report(qs, res.lam)["torques"]
     assert seg.efforts == pytest.approx(np.asarray(tau), abs=1e-9)
@@ -207,7 +204,7 @@ def test_mock_reaches_the_goal(pair):
     cp = chart_path_from_msg(resp.plan)
     assert c.wait_for(lambda: joint_error(c) < 1e-3, cp.duration + 15, 0.05), pair.logs_text()
     q, model = current_q(pair)
-    assert np.max(np.abs(wrapped(q - np.array(cp.points[-1].q)))) < 1e-3
+    assert np.max(np.abs(wrapped_difference(q, cp.points[-1].q))) < 1e-3
     assert model.body_position(q) == pytest.approx(START_BODY, abs=1e-3)
 
 
@@ -219,7 +216,7 @@ def test_plan_between_chart_frames(pair):
     cp = chart_path_from_msg(pair.client.plan(req).plan)
     assert len(cp) >= 2
     assert cp.points[0].q == pytest.approx(tuple(q_now), abs=1e-9)
-    assert np.max(np.abs(wrapped(np.array(cp.points[-1].q) - goal))) < 1e-9
+    assert np.max(np.abs(wrapped_difference(cp.points[-1].q, goal))) < 1e-9
     assert margin.feasible(model, np.array([p.q for p in cp.points])).all()
 
 
@@ -394,7 +391,7 @@ def test_plan_climb_is_executed_by_the_mock(pair):
     assert charts[0] == CHART
     for a, b in itertools.pairwise(charts):  # one limb stays at each transfer
         assert len(set(parse(a)) & set(parse(b))) == 1
-    assert np.max(np.abs(wrapped(np.array(cp.points[0].q) - q0))) < 2e-3
+    assert np.max(np.abs(wrapped_difference(cp.points[0].q, q0))) < 2e-3
     # the mock executes it: one trajectory per stance, a published stance per transfer
     assert c.wait_for(lambda: len(c.snapshot("trajectories")) >= n_traj + len(charts), 10)
     segs = [trajectory_from_msg(m) for m in c.snapshot("trajectories")[n_traj:]]
@@ -417,7 +414,7 @@ def test_plan_climb_is_executed_by_the_mock(pair):
         qs = np.array([p.q for p in cp.points[first:last + 1]])
         assert margin.feasible(model, qs).all()
         assert planner.verify_path(model, np.unwrap(qs, axis=0), 32) > 0
-        assert np.max(np.abs(wrapped(seg.positions - joint_angles(model, qs)))) < 1e-9
+        assert np.max(np.abs(wrapped_difference(seg.positions, joint_angles(model, qs)))) < 1e-9
     # each transfer: the same body position written in both charts
     for k, i in enumerate(cp.transfers()):
         a = stances[k].to_world(models[k].body_position(np.array(cp.points[i].q)))
@@ -437,10 +434,10 @@ def parse(chart):
 
 
 def test_both_shut_down_cleanly(pair):
-    code, seconds = timed_stop(pair.planner, signal.SIGINT)
+    code, seconds = pair.planner.interrupt(signal.SIGINT)
     assert code == 0, pair.logs_text()
     assert seconds < 5.0  # a hang check; the measured time is in benchmarks/bench_node.py
-    code, seconds = timed_stop(pair.mock, signal.SIGTERM)
+    code, seconds = pair.mock.interrupt(signal.SIGTERM)
     assert code == 0, pair.logs_text()
     assert seconds < 5.0
     assert not leftover_processes(pair.pids)
@@ -468,24 +465,10 @@ class SlowCache:
 
 @pytest.fixture
 def inproc(tmp_path):
-    ctx = Context()
-    domain = int(os.environ["ROS_DOMAIN_ID"]) % 100 + 101  # never the domain of part 1
-    rclpy.init(context=ctx, domain_id=domain,
-               signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = PlannerNode(context=ctx, parameter_overrides=[
-        Parameter("cache.directory", value=str(tmp_path / "cache"))])
-    lines: list[str] = []
-    say = node.say
-
-    def recording_say(level, line):
-        lines.append(line)
-        say(level, line)
-    node.say = recording_say
-    node.lines = lines
+    node, ctx = start_node(tmp_path / "cache")  # never on the domain of part 1
+    node.lines = node.rec.lines
     yield node
-    node.close()
-    node.destroy_node()
-    rclpy.try_shutdown(context=ctx)
+    stop_node(node, ctx)
 
 
 def stance_message(y_right: float = 0.0):
@@ -534,12 +517,12 @@ def test_a_plan_failing_reverification_is_not_sent_and_is_a_bug(inproc, monkeypa
     fake = types.SimpleNamespace(**{k: getattr(planner, k) for k in dir(planner)
                                     if not k.startswith("__")})
     fake.verify_path = lambda *a, **k: -1.0
-    monkeypatch.setattr(node_mod, "planner", fake)
+    monkeypatch.setattr(services_mod, "planner", fake)
     inproc.on_stance(stance_message(0.0))
     resp = inproc.srv_plan(world_request(), GetPlan.Response())
     assert len(resp.plan.poses) == 0 and not sent
     assert any(s.startswith("BUG in plan") and "re-verification" in s for s in inproc.lines)
-    monkeypatch.setattr(node_mod, "planner", planner)
+    monkeypatch.setattr(services_mod, "planner", planner)
     resp = inproc.srv_plan(world_request(), GetPlan.Response())
     assert len(resp.plan.poses) >= 2 and len(sent) == 1
 
@@ -553,7 +536,7 @@ def test_an_exception_inside_a_callback_does_not_escape(inproc, monkeypatch):
     monkeypatch.setattr(node_mod, "derive_stance", boom)
     assert inproc.on_stance(stance_message(0.05)) is None
     assert any(s.startswith("BUG in stance") and "boom" in s for s in inproc.lines)
-    monkeypatch.setattr(node_mod.planner, "plan", boom)
+    monkeypatch.setattr(services_mod.planner, "plan", boom)
     resp = inproc.srv_plan(world_request(), GetPlan.Response())
     assert len(resp.plan.poses) == 0
     monkeypatch.undo()
@@ -610,15 +593,7 @@ def test_the_shipped_config_matches_the_built_in_defaults():
     shared = doc["/**"]["ros__parameters"]
     assert {f"robot.{k}": v for k, v in shared["robot"].items()} == {
         f"robot.{k}": v for k, v in ROBOT_DEFAULTS.items() if k in shared["robot"]}
-
-    def flat(d, prefix=""):
-        out = {}
-        for k, v in d.items():
-            if isinstance(v, dict):
-                out.update(flat(v, f"{prefix}{k}."))
-            else:
-                out[f"{prefix}{k}"] = v
-        return out
+    flat = settings_mod._flatten  # nested sections as dotted names
     node = flat(doc["fws_planner"]["ros__parameters"])
     values = default_values()
     for k, v in node.items():
@@ -641,21 +616,16 @@ def test_the_mock_defaults_are_a_stance_where_planning_succeeds():
 
 
 def test_shipped_values_are_defaults_that_command_line_parameters_override(tmp_path):
-    shipped = node_mod.config_defaults("fws_planner")
+    shipped = settings_mod.config_defaults("fws_planner")
     assert shipped["robot.W"] == ROBOT_DEFAULTS["W"] and shipped["depth"] == 6
-    assert node_mod.config_defaults("fws_mock_climber")["stance.left_limb"] == "limb1"
-    assert node_mod.config_defaults("fws_planner", tmp_path / "missing.yaml") == {}
-    assert node_mod.typed_like(0, 0.5) == 0.0 and isinstance(node_mod.typed_like(0, 0.5), float)
-    ctx = Context()
-    domain = int(os.environ["ROS_DOMAIN_ID"]) % 100 + 101
-    rclpy.init(context=ctx, domain_id=domain, args=[
-        "prog", "--ros-args", "-p", "depth:=5", "-p", f"cache.directory:={tmp_path}"],
-        signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    assert settings_mod.config_defaults("fws_mock_climber")["stance.left_limb"] == "limb1"
+    assert settings_mod.config_defaults("fws_planner", tmp_path / "missing.yaml") == {}
+    typed = settings_mod.typed_like(0, 0.5)
+    assert typed == 0.0 and isinstance(typed, float)
+    node, ctx = start_node(args=["prog", "--ros-args", "-p", "depth:=5", "-p",
+                                 f"cache.directory:={tmp_path}"])
     try:
-        node = PlannerNode(context=ctx)
         assert node.settings.depth == 5 and node.settings.cache_directory == str(tmp_path)
         assert node.settings.weight == "margin"
-        node.close()
-        node.destroy_node()
     finally:
-        rclpy.try_shutdown(context=ctx)
+        stop_node(node, ctx)

@@ -1,0 +1,103 @@
+"""How the package's nodes run: spin until SIGINT or SIGTERM and shut down cleanly, callbacks
+that never let an exception escape, and the QoS profiles the nodes and their clients share.
+
+:func:`spin_main` is the ``main`` of the planner node and of the mock climber: it spins the
+node on a multi-threaded executor, and on a signal (or an FwsError while the node is made:
+exit status 2 with the reason on stderr) closes the node (``close()`` if it has one: the
+planner stops its builder and releases waiting requests), shuts the executor down and
+destroys the node before rclpy shuts down.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from fws_planner.exceptions import FwsError
+
+
+def latched(depth: int = 1) -> QoSProfile:
+    """Reliable and transient local: a late subscriber gets the last ``depth`` messages."""
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def reliable(depth: int = 10) -> QoSProfile:
+    """Reliable and volatile, ``depth`` messages deep."""
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def guarded(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Wrap a node's callback so that no exception escapes it.
+
+    An :class:`~fws_planner.exceptions.FwsError` becomes ``self.refuse(what, exc)``, any
+    other exception ``self.bug(what, exc)``; the callback then returns None.
+
+    Parameters
+    ----------
+    what : str
+        What the callback handles, for the refusal or bug line (``"stance"``, ...).
+    """
+
+    def deco(fn: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(fn)
+        def wrapper(self, *args, **kwargs):
+            try:
+                return fn(self, *args, **kwargs)
+            except FwsError as exc:
+                self.refuse(what, exc)
+            except Exception as exc:
+                self.bug(what, exc)
+            return None
+
+        return wrapper
+
+    return deco
+
+
+def spin_main(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
+              threads: int = 6) -> int:
+    """init, spin ``make_node()`` on a multi-threaded executor until SIGINT/SIGTERM, clean up.
+
+    Parameters
+    ----------
+    make_node : callable
+        Makes the node (after ``rclpy.init``).
+    argv : sequence of str, optional
+        The command line (``sys.argv`` if None), ``--ros-args`` included.
+    threads : int
+        Threads of the executor.
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 2 if making the node raised an FwsError.
+    """
+    rclpy.init(args=list(sys.argv if argv is None else argv))
+    node = None
+    code = 0
+    executor = MultiThreadedExecutor(num_threads=threads)
+    try:
+        node = make_node()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except FwsError as exc:
+        print(f"{getattr(node, 'get_name', lambda: 'fws')()}: error: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            if hasattr(node, "close"):
+                node.close()
+            executor.shutdown(timeout_sec=0.5)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,215 @@
+"""The planner node's services, ``~/plan``, ``~/plan_climb`` and ``~/get_force_workspace``,
+and what a served plan publishes (``~/joint_trajectory``, ``~/body_path``, ``~/markers``).
+
+:class:`PlanServices` is a mixin of :class:`fws_planner.ros.node.PlannerNode`: its methods
+use the node's settings, its FW cache, the FW being served (``wait_active``), the latest
+joint state (``_current_q``), its publishers and its reporting (``say``, ``refuse``,
+``bug``). Every plan is re-verified with :func:`fws_planner.planning.planner.verify_path`
+before it leaves; one that fails is not sent and is logged as a bug. A request that fails
+gets an empty plan (or map), the reason on ``~/status``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from nav_msgs.msg import Path
+from nav_msgs.srv import GetMap, GetPlan
+
+from fws_planner.exceptions import FwsError, InputError
+from fws_planner.planning import planner
+from fws_planner.planning.chart_path import (
+    ChartPath,
+    assemble,
+    trajectory_segments,
+    transfer_gaps,
+)
+from fws_planner.planning.climb import climb_path, segment_of
+from fws_planner.planning.stance import WORLD, chain, q_from_reading
+from fws_planner.ros.inputs import stance_key
+from fws_planner.ros.worker import Active
+from msg_adapters.grid import occupancy_to_msg
+from msg_adapters.markers import MarkerScene, markers_to_msg
+from msg_adapters.paths import (
+    Endpoint,
+    PlanRequest,
+    body_path_to_msg,
+    chart_path_to_msg,
+    plan_request_from_msg,
+)
+from msg_adapters.trajectory import trajectory_to_msg
+
+#: Stances whose climb-chosen pose the node remembers (the oldest are forgotten first).
+CLIMB_POSES = 256
+
+
+class VerificationError(Exception):
+    """A plan that fails its own re-verification: never sent, logged as a bug."""
+
+
+class PlanServices:
+    """The service handlers and plan publishing of the planner node (a mixin)."""
+
+    # ------------------------------------------------------------- handlers
+    def srv_plan(self, req: GetPlan.Request, resp: GetPlan.Response) -> GetPlan.Response:
+        """``~/plan``: a plan inside the current stance."""
+        return self._serve("plan", self.plan_in_stance, req, resp)
+
+    def srv_plan_climb(self, req: GetPlan.Request, resp: GetPlan.Response) -> GetPlan.Response:
+        """``~/plan_climb``: a plan through stances to a body goal above the body."""
+        return self._serve("plan_climb", self.plan_climb, req, resp)
+
+    def srv_get_map(self, req: GetMap.Request, resp: GetMap.Response) -> GetMap.Response:
+        """``~/get_force_workspace``: the current FW's body-space raster."""
+        try:
+            active = self.wait_active()
+            resp.map = occupancy_to_msg(active.grid, self._header())
+        except FwsError as exc:
+            self.refuse("get_force_workspace", exc)
+        except Exception as exc:
+            self.bug("get_force_workspace", exc)
+        return resp
+
+    def _serve(self, what: str, fn: Callable[[PlanRequest], ChartPath],
+               req: GetPlan.Request, resp: GetPlan.Response) -> GetPlan.Response:
+        """Answer a GetPlan request with ``fn``'s plan, published; an empty plan on failure."""
+        resp.plan = Path()
+        resp.plan.header = self._header()
+        try:
+            request = plan_request_from_msg(req)
+            cp = fn(request)
+            resp.plan = chart_path_to_msg(cp, self._header())
+            self._publish_plan(cp)
+            self.counters["plans_served"] += 1
+            self.say("info", f"{what}: {len(cp)} waypoints in {' -> '.join(cp.charts)}, body "
+                             f"travel {cp.length_body:.3f} m, min d* {cp.min_d_star:.3g} N, "
+                             f"{len(cp.transfers())} transfers, {cp.duration:.2f} s")
+        except FwsError as exc:
+            self.refuse(what, exc)
+        except Exception as exc:  # VerificationError included: a bug, never sent
+            self.counters["plans_refused"] += 1
+            self.bug(what, exc)
+            resp.plan = Path()
+            resp.plan.header = self._header()
+        return resp
+
+    # ------------------------------------------------------------- planning
+    def _endpoint_q(self, active: Active, e: Endpoint, what: str) -> np.ndarray:
+        """The joint coordinates (rad) of a request's start or goal in the active stance."""
+        st = active.stance
+        if e.is_world:
+            return planner.resolve_body(active.fw, (e.x, e.y), self.settings.left_elbow,
+                                        y_offset=st.y_left)
+        unknown = [n for n in e.chart if n not in self.settings.limbs]
+        if unknown:
+            raise InputError(f"{what} frame {e.frame!r} names unknown limbs {unknown}; known "
+                             f"limbs: {list(self.settings.limbs)}")
+        if e.frame != st.chart:
+            raise InputError(f"{what} is in chart {e.frame!r} but the current stance is "
+                             f"{st.chart!r}")
+        return np.array([e.x, e.y], dtype=float)
+
+    def _start_q(self, active: Active, request: PlanRequest, deadline: float) -> np.ndarray:
+        """The request's start, or the robot's configuration from its joint state."""
+        if request.start is None:
+            return self._current_q(active, deadline)
+        return self._endpoint_q(active, request.start, "start")
+
+    def plan_in_stance(self, request: PlanRequest) -> ChartPath:
+        """The plan of one request inside the current stance (raises FwsError)."""
+        t0 = time.monotonic()
+        active = self.wait_active()
+        s = self.settings
+        start = self._start_q(active, request, t0 + s.build_timeout)
+        goal = self._endpoint_q(active, request.goal, "goal")
+        path = planner.plan(active.fw, start, goal, weight=s.weight, alpha=s.alpha,
+                            spacing=s.spacing, tolerance=float(request.tolerance),
+                            y_offset=active.stance.y_left)
+        qs = np.array([w.q for w in path.waypoints], dtype=float)
+        self._verify(active.model, qs, active.stance.chart)
+        cp = assemble([segment_of(active.stance, active.model, path.waypoints)], s.law)
+        if path.goal_adjusted:
+            off = path.stats.get("goal_offset_body", math.nan)
+            self.say("info", f"goal adjusted to the nearest feasible one, {off:.4f} m away")
+        return cp
+
+    def _verify(self, model: Any, qs: np.ndarray, chart: str) -> float:
+        """min d* (N) of the path ``qs`` (rad) afresh; VerificationError if it is not > 0."""
+        d = planner.verify_path(model, qs, self.settings.verify_samples)
+        if not d > 0:
+            raise VerificationError(f"plan in {chart} failed re-verification (min d* "
+                                    f"{d:.4g} N <= 0 on a sampled segment); not sent")
+        return d
+
+    def plan_climb(self, request: PlanRequest) -> ChartPath:
+        """A multi-stance plan to a body goal above the current stance (raises FwsError)."""
+        active = self.wait_active()
+        deadline = time.monotonic() + self.settings.build_timeout
+        if not request.goal.is_world:
+            raise InputError(f"plan_climb needs a goal in {WORLD!r} (a body position), got "
+                             f"{request.goal.frame!r}")
+        start = self._start_q(active, request, deadline)
+        cp, parts = climb_path(active.model, active.stance, start,
+                               (request.goal.x, request.goal.y), request.tolerance,
+                               self.settings.climb_options(), self._cache)
+        self._verify_climb(cp, parts)
+        with self._cv:
+            for stance, model in parts:
+                self._climb_poses[stance_key(stance)] = model.pose
+            while len(self._climb_poses) > CLIMB_POSES:  # bounded: the oldest go first
+                self._climb_poses.pop(next(iter(self._climb_poses)))
+        return cp
+
+    def _verify_climb(self, cp: ChartPath, parts: list) -> None:
+        """Every segment of a climb in its own stance, both sides of every transfer, and
+        the transfers' body positions (VerificationError)."""
+        for (first, last), (stance, model) in zip(cp.segments(), parts):
+            qs = np.array([p.q for p in cp.points[first:last + 1]], dtype=float)
+            self._verify(model, np.unwrap(qs, axis=0), stance.chart)
+        for k, i in enumerate(cp.transfers()):  # both sides of each transfer, afresh
+            for side, (_st, model) in ((cp.points[i], parts[k]), (cp.points[i + 1], parts[k + 1])):
+                self._verify(model, np.array([side.q]), side.chart)
+        gaps = transfer_gaps(cp)
+        if gaps and max(gaps) > 1e-6:
+            raise VerificationError(f"climb transfers are inconsistent (body jumps "
+                                    f"{max(gaps):.3g} m)")
+
+    # ------------------------------------------------------------- publishing
+    def _publish_plan(self, cp: ChartPath) -> None:
+        """A served plan's trajectory segments, body path and markers."""
+        now = self.get_clock().now().nanoseconds * 1e-9
+        for k, seg in enumerate(trajectory_segments(cp)):
+            self.pub_trajectory.publish(trajectory_to_msg(seg, 0.0 if k == 0 else now + seg.start))
+        self.pub_body_path.publish(body_path_to_msg(cp, self._header()))
+        with self._cv:
+            active = self._active
+        if active is not None:
+            bodies = np.array([p.body for p in cp.points], dtype=float)
+            transfers = np.array([cp.points[i].body for i in cp.transfers()],
+                                 dtype=float).reshape(-1, 2)
+            scene = self.scene(active, path=bodies, transfers=transfers)
+            self.pub_markers.publish(markers_to_msg(scene, self._header(), clear=False))
+
+    def scene(self, active: Active, path: np.ndarray | None = None,
+              transfers: np.ndarray | None = None, cells: bool = False) -> MarkerScene:
+        """The ~/markers scene: the FW's cells (if ``cells``), a plan's body path and
+        transfer points (world, m), and the robot as its joint state shows it."""
+        robot = np.zeros((0, 2))
+        with self._cv:
+            reading = self._joint
+        if reading is not None:
+            try:
+                q = q_from_reading(reading, active.stance, active.model,
+                                   self.settings.loop_tolerance)
+                robot = chain(active.model, active.stance, q).polyline()
+            except FwsError:
+                pass
+        return MarkerScene(cells=active.scene_cells if cells else {},
+                           cell_size=active.scene_cell_size,
+                           path=np.zeros((0, 2)) if path is None else path,
+                           transfers=np.zeros((0, 2)) if transfers is None else transfers,
+                           robot=robot)
