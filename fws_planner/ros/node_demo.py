@@ -48,6 +48,9 @@ def demo(out_dir: str | Path, goal: tuple[float, float] = DEMO_GOAL,
          timeout: float = 60.0) -> list[str]:
     """Start node + mock on a private domain, call ``~/plan`` once, shut both down.
 
+    The mock starts once the client hears ~/status, so that the node's lines about the
+    mock's stance are among those shown.
+
     Parameters
     ----------
     out_dir : path
@@ -68,24 +71,29 @@ def demo(out_dir: str | Path, goal: tuple[float, float] = DEMO_GOAL,
     env = ros_env(domain)
     lines = [f"ROS demo: planner node + mock climber on ROS_DOMAIN_ID={domain}, DDS on loopback"]
     t0 = time.monotonic()
-    node = start_process("fws_planner.node",
-                         ros_arguments({"cache.directory": out / "fws_cache"}),
-                         env, out / "node.log", "planner")
-    mock = start_process("fws_planner.mock_climber", [], env, out / "mock.log", "mock")
-    procs = [node, mock]
+    procs = [start_process("fws_planner.node",
+                           ros_arguments({"cache.directory": out / "fws_cache"}),
+                           env, out / "node.log", "planner")]
     try:
         with PlannerClient(domain, name="fws_demo_client") as client:
             if not client.wait_for_services(timeout):
                 raise RuntimeError("the planner's services did not appear")
-            client.wait_for(lambda: client.snapshot("joint_states"), timeout)
+            # the robot comes once ~/status is heard, so that its first lines are shown
+            client.wait_for(client.hears_status, timeout)
+            procs.append(start_process("fws_planner.mock_climber", [], env, out / "mock.log",
+                                       "mock"))
+            client.wait_for(lambda: client.snapshot("joint_states")
+                            and client.snapshot("force_workspace"), timeout)
             lines.append(f"  services up after {time.monotonic() - t0:.1f} s")
             t1 = time.monotonic()
+            k = len(client.snapshot("status"))
             resp = client.plan(PlanRequest(None, Endpoint("world", *goal)), timeout)
             answered = time.monotonic() - t1
             lines.append(f"~/plan from the current joint_states to body ({goal[0]:g}, "
                          f"{goal[1]:g}) m in world answered in {answered:.3f} s")
             lines += summarise_plan(resp)
             cp = chart_path_from_msg(resp.plan)
+            client.status_after(k, "plan", 2.0)  # the node's line about it may come after
             for s in client.snapshot("status")[-3:]:
                 lines.append(f"  status: {s}")
             if cp.points:
@@ -96,7 +104,7 @@ def demo(out_dir: str | Path, goal: tuple[float, float] = DEMO_GOAL,
                              f"({time.monotonic() - t2:.1f} s, joint error "
                              f"{joint_error(client):.2e} rad)")
     finally:
-        codes = [p.stop(5.0) for p in procs]
+        codes = [p.stop(5.0) for p in procs] + [None]
         lines.append(f"shut down: planner exit {codes[0]}, mock exit {codes[1]}; logs in {out}")
     return lines
 
