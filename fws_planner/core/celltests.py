@@ -4,11 +4,16 @@ All tests take boxes as arrays ``lo, hi`` of shape (M, n) (rad) and return int8 
 (:data:`~fws_planner.core.robot.FEASIBLE`, ``INFEASIBLE``, ``MIXED``) for all M boxes at once.
 
 * :func:`kinematic_test` - the paper's Lipschitz test: the model encloses its signed reach
-  over the box (for the climber: centre value +- a w1 + b w2).
+  over the box (for the climber: centre value +- a w1 + b w2, intersected with a
+  mean-value bound).
 * :func:`joint_test` - the model's interval bounds of the joint angles.
-* :func:`force_test` (the default) - rigorous interval bounds on every row G lam <= R.
-  A label it gives holds for every configuration of the box; where it cannot prove one
-  it answers mixed, and the tree subdivides.
+* :func:`force_test` (the default) - rigorous bounds on every row G lam <= R. A label it
+  gives holds for every configuration of the box; where it cannot prove one it answers
+  mixed, and the tree subdivides.
+* :func:`classify` - the three in turn, as the tree applies them to a level.
+* :func:`refine` - decides a finest leaf that :func:`classify` leaves mixed by bounding
+  its sub-boxes (vectorised over all such leaves); :func:`refine_reference` is the same in
+  plain Python, one box at a time, for the tests.
 * :func:`force_test_paper` - the source paper's test: d* at the centre by an LP, then a
   local optimisation of d* over the box (minimise if the centre is feasible, maximise if
   not). A local optimiser can miss a pocket, so its labels can be wrong; it is kept for
@@ -26,33 +31,51 @@ the row's admissible set of lam contains:
   the bound R/G moves away from zero on either side);
 * everything, if G is identically 0 and Rl > 0; nothing if G = 0 and Rh < 0.
 
-The box is feasible if the largest lower bound stays below the smallest upper bound
-(every q then has a non-empty interval, d* > 0). It is infeasible if some fixed pair of
-an upper row and a lower row has sup(upper) < inf(lower) over the box: that pair alone
-empties every configuration's interval. Otherwise it is mixed.
+Stages, each run only on the boxes the previous ones leave mixed
+(:mod:`fws_planner.core.rowbounds` holds the arithmetic):
+
+1. *Decoupled, plain intervals*: feasible if the largest lower bound stays below the
+   smallest upper bound over the box; infeasible if a fixed pair of an upper and a lower
+   row has sup(upper) < inf(lower).
+2. *Point check*: the margin at the 3^n stencil points (centre, face centres, corners).
+   A box with a feasible and an infeasible point is mixed, whatever a bound says: the
+   costlier stages are skipped.
+3. *Mean value*: R/G at the centre +- the interval gradient of R/G over the box times the
+   half-widths (forward-mode derivatives, :mod:`fws_planner.core.dual`), intersected with
+   the plain enclosure; the decoupled test again.
+4. *Pairs*: for every upper row k and lower row j, f_kj = R_k/G_k - R_j/G_j bounded over
+   the box with the sign of its derivatives (monotone axes fixed at a face, the
+   mean-value form on the others, exact at a corner when monotone on every axis):
+   feasible if every pair stays positive, infeasible if one pair stays negative
+   (:func:`fws_planner.core.rowbounds.pair_bound`).
+5. *Sub-boxes* (``split``, and :func:`refine` at the finest depth): a box is feasible if
+   every sub-box is proven feasible, infeasible if every one is proven infeasible.
+
+A box that reaches only partly (kinematic test mixed) is infeasible when the plain
+enclosures prove every reachable configuration infeasible (:func:`classify`).
 """
 
 from __future__ import annotations
 
-import itertools
 from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.optimize
 
-from fws_planner.core import margin
-from fws_planner.core.interval import SLACK, Interval
+from fws_planner.core import margin, rowbounds
+from fws_planner.core.interval import Interval
 from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
+from fws_planner.core.rowbounds import label as _label
+from fws_planner.core.rowbounds import stencil, sub_boxes
 
 if TYPE_CHECKING:
     from fws_planner.core.robot import RobotModel
 
 FORCE_TESTS = ("default", "paper")
 
-
-def _label(lo_pos: np.ndarray, hi_neg: np.ndarray) -> np.ndarray:
-    """FEASIBLE where lo_pos, INFEASIBLE where hi_neg, MIXED elsewhere."""
-    return np.where(lo_pos, FEASIBLE, np.where(hi_neg, INFEASIBLE, MIXED)).astype(np.int8)
+__all__ = ["FORCE_TESTS", "classify", "force_test", "force_test_paper", "joint_test",
+           "kinematic_test", "refine", "refine_reference", "stencil", "stencil_feasible",
+           "sub_boxes"]
 
 
 def kinematic_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -66,17 +89,13 @@ def joint_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return model.joint_box(lo, hi)
 
 
-def _tol(x: np.ndarray) -> np.ndarray:
-    return SLACK * (1.0 + np.abs(x))
-
-
 def force_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray, split: int = 1) -> np.ndarray:
-    """Rigorous force test (see the module docstring). Boxes must be kinematically feasible.
+    """Rigorous force test (stages 1-5 of the module docstring) of boxes (M, n) (rad).
 
-    With ``split = k > 1`` each box is cut into k^n sub-boxes that are bounded separately:
-    the box is feasible if every sub-box is, infeasible if every sub-box is. Interval
-    enclosures overestimate in proportion to the box's width, so this labels boxes that a
-    single enclosure leaves mixed, at k^n times the (vectorised) cost.
+    Boxes must be kinematically feasible. Stages 2-4 need the model's
+    ``ratio_gradient_box``; a model without it gets stages 1 and 5. With ``split = k > 1``
+    each box still mixed is cut into k^n sub-boxes that are bounded separately: the box
+    is feasible if every sub-box is, infeasible if every sub-box is.
     """
     if split > 1:
         # bound each box whole first; split only the boxes that leaves mixed
@@ -84,64 +103,193 @@ def force_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray, split: int = 1
         und = np.nonzero(labels == MIXED)[0]
         if und.size == 0:
             return labels
-        n = lo.shape[1]
-        grid = np.array(list(itertools.product(range(split), repeat=n)), dtype=float)
-        w = (hi[und] - lo[und]) / split
-        sub_lo = (lo[und][:, None, :] + grid[None, :, :] * w[:, None, :]).reshape(-1, n)
-        sub = force_test(model, sub_lo, sub_lo + np.repeat(w, len(grid), axis=0)).reshape(
-            und.size, len(grid)
-        )
+        sub_lo, sub_hi = sub_boxes(lo[und], hi[und], split)
+        sub = force_test(model, sub_lo, sub_hi).reshape(und.size, -1)
         labels[und] = _label((sub == FEASIBLE).all(axis=1), (sub == INFEASIBLE).all(axis=1))
         return labels
     G, R = model.rows_box(lo, hi)
-    labels = _decide(G, R, R / G)
-    if hasattr(model, "ratio_box"):
-        # tighter mean-value enclosure of R/G, computed only where the plain one left the
-        # box undecided (it costs a few times more)
+    labels = rowbounds.decide(G, R, R / G)
+    if hasattr(model, "ratio_gradient_box"):
         und = np.nonzero(labels == MIXED)[0]
         if und.size:
-            Gu = Interval(G.lo[und], G.hi[und])
-            Ru = Interval(R.lo[und], R.hi[und])
-            plain = Ru / Gu
-            mv = model.ratio_box(lo[und], hi[und])
-            ratio = Interval(
-                np.where(np.isnan(mv.lo), plain.lo, np.maximum(plain.lo, mv.lo)),
-                np.where(np.isnan(mv.hi), plain.hi, np.minimum(plain.hi, mv.hi)),
-            )
-            labels[und] = _decide(Gu, Ru, ratio)
+            labels[und] = _tighter(model, lo[und], hi[und], Interval(G.lo[und], G.hi[und]),
+                                   Interval(R.lo[und], R.hi[und]))
     return labels
 
 
-def _decide(G: Interval, R: Interval, ratio: Interval) -> np.ndarray:
-    """Labels from row enclosures G, R and an enclosure of R/G (used on sign-definite rows)."""
-    eps = margin.G_EPS
-    valid = np.isfinite(G.lo) & np.isfinite(G.hi) & ~np.isnan(R.lo) & ~np.isnan(R.hi)
-    pos = valid & (G.lo > eps)
-    neg = valid & (G.hi < -eps)
-    zero = valid & (G.lo >= -eps) & (G.hi <= eps)
-    straddle = valid & ~pos & ~neg & ~zero
-    inf = np.inf
-    # --- proving feasibility: an interval of lam common to every q in the box
-    up_inf = np.where(pos, ratio.lo, inf)
-    low_sup = np.where(neg, ratio.hi, -inf)
-    st_ok = straddle & (R.lo > 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # G touching 0 from one side only gives no bound on the other side
-        up_inf = np.minimum(up_inf, np.where(st_ok & (G.hi > 0.0), R.lo / G.hi, inf))
-        low_sup = np.maximum(low_sup, np.where(st_ok & (G.lo < 0.0), R.lo / G.lo, -inf))
-    U = np.min(up_inf, axis=-1)
-    Lw = np.max(low_sup, axis=-1)
-    blocked = np.any(~valid | (straddle & ~st_ok) | (zero & ~(R.lo > 0.0)), axis=-1)
+def _tighter(model: RobotModel, lo: np.ndarray, hi: np.ndarray, G: Interval,
+             R: Interval) -> np.ndarray:
+    """Stages 2-4 of the force test on boxes the plain enclosures leave undecided."""
+    labels = np.full(lo.shape[0], MIXED, dtype=np.int8)
+    pts = stencil(lo, hi)
+    Gp, Rp = model.rows(pts)
     with np.errstate(invalid="ignore"):
-        feas = ~blocked & (Lw + _tol(Lw) < U - _tol(U))
-    # --- proving infeasibility: one fixed pair empties every q's interval
-    up_sup = np.min(np.where(pos, ratio.hi, inf), axis=-1)
-    low_inf = np.max(np.where(neg, ratio.lo, -inf), axis=-1)
-    with np.errstate(invalid="ignore"):
-        infeas = (up_sup + _tol(up_sup) < low_inf - _tol(low_inf)) | np.any(
-            zero & (R.hi < 0.0), axis=-1
+        d = margin.d_star_closed_form(Gp, Rp).d_star
+        point_ok = d > 0.0
+    sure_mixed = point_ok.any(axis=1) & ~point_ok.all(axis=1)
+    c = np.nonzero(~sure_mixed)[0]
+    if c.size == 0:
+        return labels
+    lo, hi, Gp, Rp = lo[c], hi[c], Gp[c], Rp[c]
+    G, R = Interval(G.lo[c], G.hi[c]), Interval(R.lo[c], R.hi[c])
+    w = 0.5 * (hi - lo)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        values = Rp / Gp
+        grad = model.ratio_gradient_box(lo, hi)
+        centre = values[:, (values.shape[1] - 1) // 2, :]
+        rad = sum(rowbounds.radius(g.lo, g.hi, w[:, i:i + 1]) for i, g in enumerate(grad))
+        plain = R / G
+        mv_lo, mv_hi = centre - rad, centre + rad
+        ratio = Interval(np.where(np.isnan(mv_lo), plain.lo, np.fmax(plain.lo, mv_lo)),
+                         np.where(np.isnan(mv_hi), plain.hi, np.fmin(plain.hi, mv_hi)))
+    labels[c] = rowbounds.decide_pairs(G, R, ratio, values, grad, w)
+    return labels
+
+
+def classify(model: RobotModel, lo: np.ndarray, hi: np.ndarray, test: str = "default",
+             split: int = 1) -> tuple[np.ndarray, int]:
+    """Labels of boxes (M, n) (rad) by every test in turn: kinematic, joint ranges, force.
+
+    A box is feasible when every test proves it feasible, infeasible when one test proves
+    it infeasible. A box that reaches only partly (kinematic test mixed) is infeasible
+    when the plain interval enclosures of its rows prove every reachable configuration
+    infeasible: those enclosures hold at every reachable configuration of the box (every
+    operation is an inclusion; arccos and sqrt clip what only unreachable ones produce),
+    and an unreachable configuration is infeasible anyway.
+
+    Returns
+    -------
+    tuple
+        (labels (M,) int8, force evaluations: boxes bounded, or the paper test's LPs and
+        optimiser calls).
+    """
+    lab = kinematic_test(model, lo, hi)
+    kin_ok = lab == FEASIBLE
+    joint = np.full(lo.shape[0], FEASIBLE, dtype=np.int8)
+    if kin_ok.any():
+        joint[kin_ok] = joint_test(model, lo[kin_ok], hi[kin_ok])
+    lab = np.where(kin_ok & (joint == INFEASIBLE), INFEASIBLE, lab).astype(np.int8)
+    todo = kin_ok & (joint != INFEASIBLE)
+    evaluations = 0
+    if todo.any():
+        if test == "default":
+            force = force_test(model, lo[todo], hi[todo], split=split)
+            evaluations += int(todo.sum())
+        else:
+            force, evaluations = force_test_paper(model, lo[todo], hi[todo])
+        lab[todo] = np.where(
+            force == INFEASIBLE, INFEASIBLE,
+            np.where((force == FEASIBLE) & (joint[todo] == FEASIBLE), FEASIBLE, MIXED),
         )
-    return _label(feas & ~infeas, infeas)
+    part = (lab == MIXED) & ~todo
+    if test == "default" and part.any():
+        idx = np.nonzero(part)[0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            G, R = model.rows_box(lo[idx], hi[idx])
+            plain = rowbounds.decide(G, R, R / G)
+        lab[idx[plain == INFEASIBLE]] = INFEASIBLE
+        evaluations += int(idx.size)
+    return lab, evaluations
+
+
+def stencil_feasible(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Pointwise feasibility (reach, joint ranges, d* > 0) at the 3^n stencil points of each
+    box (:func:`~fws_planner.core.rowbounds.stencil`): (M, 3^n) bool."""
+    pts = stencil(lo, hi)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return margin.feasible(model, pts)
+
+
+def refine(model: RobotModel, lo: np.ndarray, hi: np.ndarray,
+           levels: int) -> tuple[np.ndarray, int]:
+    """Decide mixed boxes (M, n) (rad) by bounding sub-boxes, all boxes at once.
+
+    Each level halves every pending sub-box on every axis and labels the halves with
+    :func:`classify`. A box is feasible when all its sub-boxes are proven feasible,
+    infeasible when all are proven infeasible. A box is known to stay mixed, and is
+    dropped at once, as soon as it shows both a feasible and an infeasible side: a
+    feasible and an infeasible configuration among the stencil points of its sub-boxes,
+    or proven sub-boxes of both labels. Sub-boxes still mixed after ``levels`` levels
+    leave their box mixed. The sub-boxes are only bounds: the tree keeps its leaves.
+
+    Returns
+    -------
+    tuple
+        (labels (M,) int8, force evaluations).
+    """
+    M, n = lo.shape
+    has_f = np.zeros(M, dtype=bool)     # a feasible configuration or sub-box seen
+    has_i = np.zeros(M, dtype=bool)     # an infeasible one
+    proven = np.zeros(M, dtype=np.int8)  # label of the proven sub-boxes (MIXED: none yet)
+    proven[:] = MIXED
+    owner = np.arange(M)
+    s_lo, s_hi = lo, hi
+    evaluations = 0
+    for level in range(levels + 1):
+        if level:
+            s_lo, s_hi = sub_boxes(s_lo, s_hi, 2)
+            owner = np.repeat(owner, 1 << n)
+        ok = stencil_feasible(model, s_lo, s_hi)
+        np.logical_or.at(has_f, owner, ok.any(axis=1))
+        np.logical_or.at(has_i, owner, ~ok.all(axis=1))
+        live = ~(has_f & has_i)[owner]
+        owner, s_lo, s_hi = owner[live], s_lo[live], s_hi[live]
+        if level == 0:
+            continue
+        lab, ev = classify(model, s_lo, s_hi)
+        evaluations += ev
+        for code, seen in ((FEASIBLE, has_f), (INFEASIBLE, has_i)):
+            hit = owner[lab == code]
+            seen[hit] = True
+            proven[hit] = code
+        live = (lab == MIXED) & ~(has_f & has_i)[owner]
+        owner, s_lo, s_hi = owner[live], s_lo[live], s_hi[live]
+        if owner.size == 0:
+            break
+    pending = np.zeros(M, dtype=bool)
+    pending[owner] = True
+    decided = ~pending & ~(has_f & has_i)
+    return np.where(decided, proven, MIXED).astype(np.int8), evaluations
+
+
+def refine_reference(model: RobotModel, lo: np.ndarray, hi: np.ndarray,
+                     levels: int) -> np.ndarray:
+    """Slow reference of :func:`refine`: one box at a time, recursive halving in plain
+    Python, each sub-box labelled by :func:`classify` on its own; a box is decided when
+    every sub-box (at most ``levels`` halvings deep) is proven, all with one label, and no
+    stencil point of the box or its sub-boxes contradicts that label."""
+    out = np.full(lo.shape[0], MIXED, dtype=np.int8)
+    for i in range(lo.shape[0]):
+        seen: set[int] = set()
+
+        def look(a: np.ndarray, b: np.ndarray, seen: set[int] = seen) -> None:
+            """Record which labels the stencil points of box [a, b] show."""
+            pts = stencil_feasible(model, a[None], b[None])[0]
+            seen.update(([FEASIBLE] if pts.any() else []) + ([INFEASIBLE] if not pts.all()
+                                                              else []))
+
+        def visit(a: np.ndarray, b: np.ndarray, left: int, seen: set[int] = seen) -> bool:
+            """Prove box [a, b] through its sub-boxes; False when its owner stays mixed."""
+            sa, sb = sub_boxes(a[None], b[None], 2)
+            for j in range(sa.shape[0]):
+                look(sa[j], sb[j])
+                if len(seen) == 2:
+                    return False
+                lab = int(classify(model, sa[j:j + 1], sb[j:j + 1])[0][0])
+                if lab != MIXED:
+                    seen.add(lab)
+                elif left == 1 or not visit(sa[j], sb[j], left - 1):
+                    return False
+                if len(seen) == 2:
+                    return False
+            return True
+
+        look(lo[i], hi[i])
+        if len(seen) == 2 or levels == 0:
+            continue
+        if visit(lo[i], hi[i], levels) and len(seen) == 1:
+            out[i] = seen.pop()
+    return out
 
 
 def force_test_paper(model: RobotModel, lo: np.ndarray,

@@ -224,27 +224,46 @@ class PlanarClimber:
         """Mean-value enclosures of every row's bound R/G over boxes (M, n): (M, K).
 
         R/G at the box centre plus the interval gradient of R/G over the box times the
-        half-widths (forward-mode derivatives, :mod:`fws_planner.core.dual`). Valid where G keeps
-        its sign over the box; elsewhere the gradient enclosure is unbounded and so is the
-        result. The force test intersects it with the plain enclosure of R / G.
+        half-widths (:meth:`ratio_gradient_box`). Valid where G keeps its sign over the box;
+        elsewhere the gradient enclosure is unbounded and so is the result. The force test
+        intersects it with the plain enclosure of R / G.
         """
         c = 0.5 * (lo + hi)
         w = 0.5 * (hi - lo)
         Gc, Rc = self.rows(c)
         with np.errstate(divide="ignore", invalid="ignore"):
             centre = Rc / Gc
+        radius = np.zeros_like(centre)
+        for j, g in enumerate(self.ratio_gradient_box(lo, hi)):
+            m = np.maximum(np.abs(g.lo), np.abs(g.hi))
+            m = np.where(np.isnan(m), np.inf, m)
+            with np.errstate(invalid="ignore"):
+                radius = radius + np.where(m == 0.0, 0.0, m * w[:, j:j + 1])
+        return iv.Interval(centre - radius, centre + radius)
+
+    def ratio_gradient_box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[iv.Interval, ...]:
+        """Enclosures of the partial derivatives of every row's bound R/G over boxes (M, n).
+
+        Forward-mode derivatives (:mod:`fws_planner.core.dual`) evaluated in interval
+        arithmetic over the whole box: entry j is an Interval (M, K) that contains
+        d(R_k/G_k)/dq_j (N/rad) at every configuration of the box. Valid where G_k keeps its
+        sign over the box; elsewhere the bounds are infinite or NaN (read as unbounded).
+        The force test uses them for mean-value enclosures and, where a derivative keeps
+        its sign, for monotonicity (the extremes of a row difference then lie on a face).
+        """
+        n = lo.shape[0]
+        with np.errstate(divide="ignore", invalid="ignore"):
             q = dual.seed([iv.Interval(lo[:, 0], hi[:, 0]), iv.Interval(lo[:, 1], hi[:, 1])])
             G, R = self._rows(*self.points(tuple(q)))
-            los, his = [], []
-            for k, (g, r) in enumerate(zip(G, R)):
+            grads: list[tuple[list[np.ndarray], list[np.ndarray]]] = [([], []), ([], [])]
+            for g, r in zip(G, R):
                 ratio = r / g
-                if isinstance(ratio, dual.Dual):
-                    enc = dual.mean_value(centre[:, k], ratio, w)
-                else:  # a constant row
-                    enc = iv.Interval(centre[:, k], centre[:, k])
-                los.append(enc.lo)
-                his.append(enc.hi)
-        return iv.Interval(np.stack(los, -1), np.stack(his, -1))
+                for j in range(2):
+                    d = ratio.grad[j] if isinstance(ratio, dual.Dual) else 0.0
+                    d = d if isinstance(d, iv.Interval) else iv.Interval.point(d)
+                    grads[j][0].append(np.broadcast_to(d.lo, (n,)))
+                    grads[j][1].append(np.broadcast_to(d.hi, (n,)))
+        return tuple(iv.Interval(np.stack(a, -1), np.stack(b, -1)) for a, b in grads)
 
     # ----------------------------------------------------------------- reference route
     def statics_matrices(

@@ -64,7 +64,7 @@ def d_star_closed_form(G: np.ndarray, R: np.ndarray) -> MarginResult:
     """Vectorised d* (N) for a one-dimensional null space; G, R of shape (..., K)."""
     G = np.asarray(G, dtype=float)
     R = np.asarray(R, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         ratio = R / G
     upper = np.where(G > G_EPS, ratio, np.inf)
     lower = np.where(G < -G_EPS, ratio, -np.inf)

@@ -4,8 +4,11 @@ The root box is the model's C-space box. A cell at level l has integer coordinat
 ``index`` in [0, 2^l)^n and side ``(upper - lower) / 2^l``. Building proceeds level by
 level, testing every box of a level in one vectorised call per test (kinematic, joint
 range, force), so the cost is a handful of numpy calls per level, not a solver per cell.
-Mixed boxes are split into 2^n children down to ``depth``; mixed leaves at ``depth`` stay
-mixed (unresolved) and are never planned through.
+Mixed boxes are split into 2^n children down to ``depth``. A leaf still mixed at ``depth``
+is bounded once more through its sub-boxes (:func:`~fws_planner.core.celltests.refine`,
+``refine`` levels deep): proven feasible (infeasible) if every sub-box is; the leaves stay
+those of ``depth``. What is still mixed stays mixed (unresolved) and is never planned
+through.
 
 Each leaf stores its d* at the centre (N; NaN where the centre is out of reach) and what
 binds there: ``kinematic``, ``joint_limit`` or the force rows of the binding pair, so an
@@ -53,7 +56,9 @@ if TYPE_CHECKING:
 MAX_DEPTH = 12
 #: Revision of the cell tests: bump whenever a change could alter the labels a build
 #: gives, so that FWs cached on disk by an older engine are rebuilt, not served.
-ENGINE_VERSION = 3
+ENGINE_VERSION = 4
+#: Levels of internal subdivision of the finest mixed leaves (``refine`` of the build).
+DEFAULT_REFINE = 3
 
 
 @dataclass(frozen=True)
@@ -360,7 +365,8 @@ def build_force_workspace(
     test: str = "default",
     merge: bool = False,
     progress: bool = False,
-    split: int = 2,
+    split: int = 1,
+    refine: int = DEFAULT_REFINE,
 ) -> ForceWorkspace:
     """Build the force workspace of ``model`` down to ``depth``.
 
@@ -381,7 +387,13 @@ def build_force_workspace(
     progress : bool
         Show a progress bar on stderr when the build takes more than a second.
     split : int
-        Sub-boxes per axis that the default force test bounds separately (1 = none).
+        Sub-boxes per axis that the default force test bounds separately at every level
+        (1 = none, the default: the tree's own subdivision does that above the finest
+        level, and ``refine`` at it).
+    refine : int
+        Levels of internal subdivision of the finest leaves the default test leaves
+        mixed (:func:`~fws_planner.core.celltests.refine`; 0 = none): a leaf becomes
+        feasible when all of its 4^refine sub-boxes (at most) are proven feasible.
 
     Returns
     -------
@@ -419,25 +431,16 @@ def build_force_workspace(
         lo = model.lower + idx * side
         hi = lo + side
         tested += lo.shape[0]
-        lab = celltests.kinematic_test(model, lo, hi)
-        kin_ok = lab == FEASIBLE
-        joint = np.full(lo.shape[0], FEASIBLE, dtype=np.int8)
-        if kin_ok.any():
-            joint[kin_ok] = celltests.joint_test(model, lo[kin_ok], hi[kin_ok])
-        lab = np.where(kin_ok & (joint == INFEASIBLE), INFEASIBLE, lab).astype(np.int8)
-        todo = kin_ok & (joint != INFEASIBLE)
-        if todo.any():
-            if test == "default":
-                force = celltests.force_test(model, lo[todo], hi[todo], split=split)
-                evaluations += int(todo.sum())
-            else:
-                force, ev = celltests.force_test_paper(model, lo[todo], hi[todo])
+        lab, ev = celltests.classify(model, lo, hi, test, split)
+        evaluations += ev
+        if lev == depth and refine > 0 and test == "default":
+            # the finest level: decide what the whole-box bounds leave mixed by bounding
+            # sub-boxes (the leaves stay; a label holds for the whole leaf)
+            und = np.nonzero(lab == MIXED)[0]
+            if und.size:
+                sub, ev = celltests.refine(model, lo[und], hi[und], refine)
+                lab[und] = sub
                 evaluations += ev
-            combined = np.where(
-                force == INFEASIBLE, INFEASIBLE,
-                np.where((force == FEASIBLE) & (joint[todo] == FEASIBLE), FEASIBLE, MIXED),
-            )
-            lab[todo] = combined
         final = lab != MIXED if lev < depth else np.ones_like(lab, dtype=bool)
         levels.append(np.full(int(final.sum()), lev, dtype=np.int8))
         indices.append(idx[final])

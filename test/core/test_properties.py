@@ -33,13 +33,14 @@ def robots(draw, symmetric: bool = False):
 
 
 def agree(x: float, y: float, W: float) -> bool:
-    """Equal to 1e-6 W; a row independent of the squeeze (e.g. h/L = mu exactly) makes a
+    """Equal to 1e-6 W (or 1e-8 relative for large values); a row independent of the squeeze (e.g. h/L = mu exactly) makes a
     route return -inf or a huge negative number: both mean 'infeasible whatever the squeeze'."""
     big = 1e6 * W
     if not (np.isfinite(x) and np.isfinite(y)) or max(abs(x), abs(y)) > big:
         x_dead, y_dead = x < -big, y < -big
         return x_dead == y_dead and np.sign(x) == np.sign(y)
-    return abs(x - y) < 1e-6 * W
+    # an interior-point solver is accurate relative to the magnitude of what it solves
+    return abs(x - y) < max(1e-6 * W, 1e-8 * max(abs(x), abs(y)))
 
 
 def reachable(model, seed, n=12):
