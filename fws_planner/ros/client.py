@@ -41,6 +41,9 @@ from msg_adapters.paths import PlanRequest, plan_request_to_msg
 
 #: Namespace of the planner's own topics and services.
 PLANNER = "/fws_planner"
+#: How long a message between the processes is given to arrive (s): a trajectory to reach
+#: the mock, or the mock's joint states to reach the planner.
+SETTLE = 0.25
 #: The planner's inputs (published by the robot, or by a client playing it) and their types.
 INPUTS = {"stance": MultiDOFJointState, "load": WrenchStamped, "joint_states": JointState}
 
@@ -239,3 +242,17 @@ def joint_error(client: PlannerClient) -> float:
     if not np.all(np.isfinite(d)):  # somebody else's bad joint state
         return math.inf
     return float(np.max(np.abs(wrap_angle(d))))
+
+
+def wait_until_idle(client: PlannerClient, timeout: float) -> bool:
+    """Until the mock has executed the last trajectory the client received (``timeout`` s at
+    most), and the planner has its joint state at rest too; whether it got there.
+
+    Two races are waited out: a trajectory the client has already seen may not have
+    reached the mock yet (which then jumps to its start), and the planner's latest joint
+    state may be a message (up to joint_speed / rate) behind the client's.
+    """
+    time.sleep(SETTLE)
+    ok = client.wait_for(lambda: joint_error(client) < 1e-3, timeout, 0.05)
+    time.sleep(SETTLE)
+    return bool(ok)

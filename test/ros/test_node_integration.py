@@ -46,7 +46,7 @@ from fws_planner.planning.stance import (
     pose_from_joint_angles,
     reading_of,
 )
-from fws_planner.ros.client import joint_error
+from fws_planner.ros.client import joint_error, wait_until_idle
 from fws_planner.ros.harness import (
     INF,
     NAN,
@@ -126,7 +126,7 @@ def wait_idle(pair, timeout: float = 30.0) -> None:
     """Until the mock has finished the last trajectory it received."""
     c = pair.client
     if c.snapshot("trajectories"):
-        c.wait_for(lambda: joint_error(c) < 1e-3, timeout, 0.05)
+        wait_until_idle(c, timeout)
 
 
 def plan_ok(pair, goal=(0.15, 0.20)) -> GetPlan.Response:

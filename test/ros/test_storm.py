@@ -26,7 +26,7 @@ import pytest
 
 from fws_planner.core.angles import wrapped_difference
 from fws_planner.planning.stance import q_from_joint_angles
-from fws_planner.ros.client import joint_error
+from fws_planner.ros.client import joint_error, wait_until_idle
 from fws_planner.ros.harness import (
     RSS_BUDGET_MB,
     RSS_GROWTH_MB,
@@ -107,7 +107,7 @@ def test_storm_of_1000_messages_leaves_a_node_that_plans_correctly(pair):
     assert d["bugs"] == "0" and int(d["inputs_refused"]) > 0 and int(d["plans_refused"]) > 0
 
     # ... and it still serves the robot: a plan from the mock's joint state, executed
-    c.wait_for(lambda: joint_error(c) < 1e-3, 30, 0.05)
+    wait_until_idle(c, 30)  # the mock at rest, the node with its joint state
     js = c.snapshot("joint_states")
     th = [dict(zip(js.name, js.position))[n] for n in START_STANCE.joint_names]
     q_now = q_from_joint_angles(model_of(START_STANCE), th, 2e-3)
