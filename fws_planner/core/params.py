@@ -38,6 +38,84 @@ OVERRIDE_KEYS = (
 
 Triple = tuple[float, float, float]
 
+#: Largest magnitude accepted for any robot number (SI units): far beyond any robot, and
+#: far below where squares and products overflow a float.
+MAX_MAGNITUDE = 1e9
+#: Largest parameter file read (bytes): a robot description is a few hundred bytes.
+MAX_FILE_BYTES = 1 << 20
+#: Keys that hold three numbers (joints 1, 2, 3, or a wrench Fx, Fy, Mz).
+VECTOR_KEYS = ("tau_max", "tau_min", "joint_min", "joint_max", "load")
+#: Keys that may be null (absent) in a file.
+OPTIONAL_KEYS = ("joint_min", "joint_max", "load")
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe YAML loader that refuses a key given twice in one mapping."""
+
+
+def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False):
+    keys = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in keys:
+            line = key_node.start_mark.line + 1
+            raise ParameterError(str(key), None, f"given twice (line {line})")
+        keys.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+
+
+def load_yaml_file(path: str | Path, what: str = "params",
+                   max_bytes: int = MAX_FILE_BYTES) -> Any:
+    r"""Parse a YAML (or JSON) file with a size limit and no duplicate keys.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    what : str
+        The key named in refusals (the flag or parameter that gave the file).
+    max_bytes : int
+        Largest file accepted (checked before reading).
+
+    Returns
+    -------
+    object
+        The parsed document.
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing, larger than ``max_bytes``, not valid YAML, or gives a key
+        twice in one mapping.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> f = Path(tempfile.mkdtemp()) / "p.yaml"
+    >>> _ = f.write_text("W: 1\nW: 2\n")
+    >>> load_yaml_file(f)
+    Traceback (most recent call last):
+    ...
+    fws_planner.exceptions.ParameterError: parameter W=None refused: given twice (line 2)
+    """
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+    except OSError:
+        raise ParameterError(what, str(path), "no such file") from None
+    if size > max_bytes:
+        raise ParameterError(what, str(path), f"file of {size} bytes is larger than the limit "
+                                              f"of {max_bytes} bytes")
+    try:
+        return yaml.load(p.read_text(), Loader=_UniqueKeyLoader)
+    except yaml.YAMLError as exc:
+        raise ParameterError(what, str(path), f"not valid YAML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(what, str(path), f"cannot be read: {exc}") from None
+
 
 def config_dir() -> Path:
     """Directory holding the shipped YAML files (source tree, or ``share/fws_planner/config``).
@@ -62,14 +140,31 @@ def config_dir() -> Path:
     raise FileNotFoundError(f"fws_planner config directory not found in {candidates}")
 
 
-def finite_number(key: str, value: object) -> float:
-    """``value`` as a finite float, or a ParameterError naming ``key``."""
+def finite_number(key: str, value: object, limit: float | None = None) -> float:
+    """``value`` as a finite float, or a ParameterError naming ``key``.
+
+    Booleans are refused (``true`` is not a number); with ``limit``, so is any magnitude
+    above it.
+
+    Examples
+    --------
+    >>> finite_number("W", "37.81")
+    37.81
+    >>> finite_number("W", True)
+    Traceback (most recent call last):
+    ...
+    fws_planner.exceptions.ParameterError: parameter W=True refused: a boolean, not a number
+    """
+    if isinstance(value, bool):
+        raise ParameterError(key, value, "a boolean, not a number")
     try:
         x = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise ParameterError(key, value, "not a number") from None
     if not math.isfinite(x):
         raise ParameterError(key, value, "must be a finite number")
+    if limit is not None and abs(x) > limit:
+        raise ParameterError(key, value, f"magnitude above the limit of {limit:g} (SI units)")
     return x
 
 
@@ -82,11 +177,11 @@ def _triple(key: str, value: object) -> Triple:
     else:
         parts = [value]
     if len(parts) == 1:
-        x = finite_number(key, parts[0])
+        x = finite_number(key, parts[0], MAX_MAGNITUDE)
         return (x, x, x)
     if len(parts) != 3:
         raise ParameterError(key, value, "give one number for all three joints or three numbers")
-    return tuple(finite_number(key, p) for p in parts)  # type: ignore[return-value]
+    return tuple(finite_number(key, p, MAX_MAGNITUDE) for p in parts)  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -127,7 +222,11 @@ class ClimberParams:
 
     def __post_init__(self) -> None:
         for key in ("W", "a", "b", "L", "h", "mu_left", "mu_right"):
-            object.__setattr__(self, key, finite_number(key, getattr(self, key)))
+            value = finite_number(key, getattr(self, key), MAX_MAGNITUDE)
+            object.__setattr__(self, key, value)
+        for key in ("tau_max", "tau_min"):
+            if getattr(self, key) is None:
+                raise ParameterError(key, None, "null: give three torque limits (N m)")
         for key in ("W", "a", "b", "L"):
             if getattr(self, key) <= 0.0:
                 raise ParameterError(key, getattr(self, key), "must be positive")
@@ -138,6 +237,10 @@ class ClimberParams:
             v = getattr(self, key)
             if v is not None:
                 object.__setattr__(self, key, _triple(key, v))
+        self._check_ranges()
+
+    def _check_ranges(self) -> None:
+        """Torque limits ordered; joint ranges given together, ordered, within ±π."""
         for i in range(3):
             if self.tau_min[i] > self.tau_max[i]:
                 raise ParameterError(
@@ -171,6 +274,12 @@ class ClimberParams:
         for k in ("W", "a", "b", "L"):
             if k not in data:
                 raise ParameterError(k, None, f"missing from {source}")
+        for k in VECTOR_KEYS:  # a file gives vectors whole: [j1, j2, j3] or [Fx, Fy, Mz]
+            v = data.get(k)
+            if v is None and k in OPTIONAL_KEYS:
+                continue
+            if k in data and (not isinstance(v, (list, tuple)) or len(v) != 3):
+                raise ParameterError(k, v, f"in {source} give a list of three numbers")
         return cls(**data)
 
     @classmethod
@@ -186,10 +295,7 @@ class ClimberParams:
         p = Path(path)
         if not p.is_file():
             raise ParameterError("params", str(path), "no such file and not a named set")
-        try:
-            data = yaml.safe_load(p.read_text())
-        except yaml.YAMLError as exc:
-            raise ParameterError("params", str(path), f"not valid YAML: {exc}") from None
+        data = load_yaml_file(p, "params")
         if not isinstance(data, dict):
             raise ParameterError("params", str(path), "file must hold a mapping of keys")
         if "params" in data and isinstance(data["params"], dict):  # a map/plan JSON output

@@ -72,3 +72,65 @@ def test_default_load_is_the_weight():
     p = ClimberParams.from_name("table1")
     assert p.force == (0.0, -37.81, 0.0)
     assert math.isclose(p.with_overrides({"load": "1,-2,0.5"}).force[2], 0.5)
+
+
+# ----------------------------------------------------------------- files: no silent coercion
+TABLE1 = """W: 37.81
+a: 0.152
+b: 0.152
+L: 0.304
+tau_max: [5.74, 5.74, 5.74]
+tau_min: [-5.74, -5.74, -5.74]
+"""
+
+
+@pytest.mark.parametrize(("text", "key", "words"), [
+    (TABLE1 + "W: 40\n", "W", "given twice"),
+    (TABLE1.replace("W: 37.81", "W: true"), "W", "a boolean"),
+    (TABLE1.replace("a: 0.152", "a: false"), "a", "a boolean"),
+    (TABLE1.replace("tau_max: [5.74, 5.74, 5.74]", "tau_max: null"), "tau_max", "three"),
+    (TABLE1.replace("tau_max: [5.74, 5.74, 5.74]", "tau_max: 5.74"), "tau_max", "three"),
+    (TABLE1.replace("tau_min: [-5.74, -5.74, -5.74]", "tau_min: [-5.74, -5.74]"), "tau_min",
+     "three"),
+    (TABLE1.replace("W: 37.81", "W: 1e308"), "W", "limit"),
+    (TABLE1.replace("L: 0.304", "L: 1.0e+300"), "L", "limit"),
+    (TABLE1 + "load: [0, true, 0]\n", "load", "a boolean"),
+])
+def test_a_parameter_file_is_taken_as_written_or_refused(tmp_path, capsys, text, key, words):
+    from fws_planner.cli import main
+
+    f = tmp_path / "robot.yaml"
+    f.write_text(text)
+    with pytest.raises(ParameterError) as err:
+        ClimberParams.from_file(f)
+    assert err.value.key == key and words in str(err.value)
+    rc = main(["map", "--params", str(f), "--depth", "2"])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and key in lines[0] and words in lines[0]
+
+
+def test_the_shipped_files_and_their_round_trip_still_load(tmp_path):
+    import json
+
+    for name in ("table1", "table2", "table3"):
+        p = ClimberParams.from_name(name)
+        f = tmp_path / f"{name}.json"
+        f.write_text(json.dumps(p.to_dict()))
+        assert ClimberParams.from_file(f) == p
+
+
+def test_a_huge_parameter_file_is_refused_before_parsing(tmp_path):
+    from fws_planner.core.params import MAX_FILE_BYTES
+
+    f = tmp_path / "big.yaml"
+    f.write_text("W: 1\n" + "# x\n" * (MAX_FILE_BYTES // 4 + 1))
+    with pytest.raises(ParameterError, match="larger than the limit"):
+        ClimberParams.from_file(f)
+
+
+def test_overrides_refuse_booleans_and_huge_values_too():
+    p = ClimberParams.from_name("table1")
+    with pytest.raises(ParameterError, match="limit"):
+        p.with_overrides({"W": "1e308"})
+    with pytest.raises(ParameterError, match="boolean"):
+        p.with_overrides({"mu": True})
