@@ -27,6 +27,7 @@ Example
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -34,6 +35,7 @@ import os
 import tempfile
 import threading
 import time
+import zipfile
 from collections import OrderedDict
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -54,11 +56,42 @@ FORMAT_NAME = "fws_planner-force-workspace"
 FORMAT_VERSION = 1
 #: Age (s) past which a left-over temporary file is a dead writer's, not a live one's.
 STALE_TEMP_SECONDS = 600.0
+#: Default bounds of the disk layer: files kept and their total size (bytes); the least
+#: recently used files are removed past either.
+DEFAULT_MAX_DISK_FILES = 256
+DEFAULT_MAX_DISK_BYTES = 1 << 30
+#: Largest size a disk file may decompress to (bytes), checked from the archive's
+#: directory before any array is read (a depth-12 FW of the climber is about 40 MB).
+DEFAULT_MAX_FILE_BYTES = 256 << 20
 #: Leaf arrays stored on disk, with their dtypes.
 ARRAYS = {
     "level": np.int8, "index": np.int64, "label": np.int8, "d_star": np.float64,
     "upper_row": np.int16, "lower_row": np.int16, "binding": np.int16,
 }
+
+
+@dataclass(frozen=True)
+class DiskUsage:
+    """How full the disk layer is.
+
+    Attributes
+    ----------
+    files: FW files in the directory.
+    bytes: their total size (bytes).
+    max_files, max_bytes: the bounds (least recently used files are removed past them).
+    evicted: files removed by the bounds since the cache was made.
+    """
+
+    files: int
+    bytes: int
+    max_files: int
+    max_bytes: int
+    evicted: int
+
+    @property
+    def fraction(self) -> float:
+        """The larger of files / max_files and bytes / max_bytes (0 = empty, 1 = full)."""
+        return max(self.files / self.max_files, self.bytes / self.max_bytes)
 
 
 @dataclass(frozen=True)
@@ -110,11 +143,18 @@ class FwCache:
         FWs kept in memory (least recently used dropped first), >= 1.
     directory : str or pathlib.Path, optional
         If given, FWs are also stored there as ``.npz`` files and read back.
+    max_disk_files, max_disk_bytes : int
+        Bounds of the disk layer: past either, the least recently used files (by the
+        time they were last written or read) are removed.
+    max_file_bytes : int
+        A disk file that would decompress to more than this (bytes) is refused before
+        any of it is read.
 
     Raises
     ------
     ParameterError
-        If ``capacity`` is not an integer >= 1 or ``directory`` cannot be created.
+        If ``capacity`` or a bound is not an integer >= 1, or ``directory`` cannot be
+        created.
 
     Examples
     --------
@@ -125,10 +165,19 @@ class FwCache:
     (False, 1)
     """
 
-    def __init__(self, capacity: int = 8, directory: str | Path | None = None) -> None:
-        if not isinstance(capacity, int) or capacity < 1:
-            raise ParameterError("capacity", capacity, "must be an integer >= 1")
+    def __init__(self, capacity: int = 8, directory: str | Path | None = None,
+                 max_disk_files: int = DEFAULT_MAX_DISK_FILES,
+                 max_disk_bytes: int = DEFAULT_MAX_DISK_BYTES,
+                 max_file_bytes: int = DEFAULT_MAX_FILE_BYTES) -> None:
+        for key, value in (("capacity", capacity), ("max_disk_files", max_disk_files),
+                           ("max_disk_bytes", max_disk_bytes),
+                           ("max_file_bytes", max_file_bytes)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ParameterError(key, value, "must be an integer >= 1")
         self.capacity = capacity
+        self.max_disk_files, self.max_disk_bytes = max_disk_files, max_disk_bytes
+        self.max_file_bytes = max_file_bytes
+        self._evicted = 0
         self.directory = Path(directory) if directory is not None else None
         if self.directory is not None:
             try:
@@ -152,6 +201,14 @@ class FwCache:
     def __len__(self) -> int:
         with self._lock:
             return len(self._mem)
+
+    def disk_usage(self) -> DiskUsage | None:
+        """How full the disk layer is (None without a directory)."""
+        if self.directory is None:
+            return None
+        files = self._disk_files()
+        return DiskUsage(len(files), sum(size for _, size, _ in files), self.max_disk_files,
+                         self.max_disk_bytes, self._evicted)
 
     def __contains__(self, key: str) -> bool:
         with self._lock:
@@ -278,6 +335,7 @@ class FwCache:
             os.replace(tmp, path)
             tmp = None
             _fsync_dir(path.parent)
+            self._evict(keep=path)
         except OSError as exc:
             log.warning("FW cache: cannot write %s (%s); continuing without it", path, exc)
         finally:
@@ -286,6 +344,36 @@ class FwCache:
                     os.unlink(tmp)
                 except OSError:
                     pass
+
+    def _disk_files(self) -> list[tuple[float, int, Path]]:
+        """(last use, size in bytes, path) of every FW file, oldest use first."""
+        out = []
+        for path in self.directory.glob("fw-*.npz"):
+            try:
+                st = path.stat()
+            except OSError:  # removed meanwhile
+                continue
+            out.append((st.st_mtime, st.st_size, path))
+        return sorted(out)
+
+    def _evict(self, keep: Path) -> None:
+        """Remove the least recently used files until both disk bounds hold (never ``keep``,
+        the file just written)."""
+        files = self._disk_files()
+        count, total = len(files), sum(size for _, size, _ in files)
+        for _, size, path in files:
+            if count <= self.max_disk_files and total <= self.max_disk_bytes:
+                break
+            if path == keep:
+                continue
+            try:
+                path.unlink()
+            except OSError as exc:
+                log.warning("FW cache: cannot evict %s: %s", path, exc)
+                continue
+            count, total = count - 1, total - size
+            with self._lock:
+                self._evicted += 1
 
     @staticmethod
     def _header(path: Path) -> dict[str, Any] | None:
@@ -300,6 +388,10 @@ class FwCache:
         if path is None or not path.is_file():
             return None
         try:
+            why = _size_check(path, self.max_file_bytes)
+            if why:
+                log.warning("FW cache: ignoring %s: %s; rebuilding", path, why)
+                return None
             with np.load(path, allow_pickle=False) as z:
                 header = json.loads(bytes(z["header"]).decode())
                 arrays = {name: z[name] for name in ARRAYS}
@@ -309,6 +401,8 @@ class FwCache:
         if why:
             log.warning("FW cache: ignoring %s: %s; rebuilding", path, why)
             return None
+        with contextlib.suppress(OSError):
+            os.utime(path)  # recently used: the last to be evicted
         stats = header["stats"]
         return ForceWorkspace(
             model=model, depth=int(depth), test=test,
@@ -342,6 +436,20 @@ def _check(header: dict[str, Any], arrays: dict[str, np.ndarray], key: str, dept
             return f"array {name} has shape {a.shape}, expected {want}"
     if n == 0 or int(arrays["level"].max()) > depth or int(arrays["level"].min()) < 0:
         return "leaf levels out of range"
+    return None
+
+
+def _size_check(path: Path, limit: int) -> str | None:
+    """Why ``path`` must not be decompressed (its members would take more than ``limit``
+    bytes, or it is not a zip archive), from the archive's directory alone."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            total = sum(info.file_size for info in zf.infolist())
+    except (OSError, zipfile.BadZipFile) as exc:
+        return f"unreadable ({type(exc).__name__}: {exc})"
+    if total > limit:
+        return (f"would decompress to {total} bytes, above the limit of {limit} bytes "
+                "(max_file_bytes)")
     return None
 
 

@@ -213,3 +213,59 @@ def test_a_dead_writers_temporary_files_are_swept_but_a_live_ones_kept(tmp_path)
     fresh.write_bytes(b"being written")
     FwCache(directory=tmp_path)
     assert not old.exists() and fresh.exists()
+
+
+# ----------------------------------------------------------------- bounded disk layer
+def _age(cache, model, depth, seconds_ago):
+    path = cache.path_for(cache_key(model, depth))
+    t = path.stat().st_mtime - seconds_ago
+    os.utime(path, (t, t))
+
+
+def test_the_disk_layer_keeps_at_most_max_disk_files_least_recently_used_first(tmp_path, model):
+    cache = FwCache(capacity=1, directory=tmp_path, max_disk_files=2)
+    cache.get_or_build(model, 2)
+    _age(cache, model, 2, 30)
+    cache.get_or_build(model, 3)
+    _age(cache, model, 3, 20)
+    assert cache.disk_usage().files == 2
+    fresh = FwCache(capacity=1, directory=tmp_path, max_disk_files=2)
+    assert fresh.get_or_build(model, 2)[1]     # a disk hit: depth 2 is now the recent one
+    fresh.get_or_build(model, 4)               # a third file: the oldest use (depth 3) goes
+    names = {p.name for p in tmp_path.glob("fw-*.npz")}
+    assert names == {fresh.path_for(cache_key(model, d)).name for d in (2, 4)}
+    use = fresh.disk_usage()
+    assert (use.files, use.max_files, use.evicted) == (2, 2, 1) and use.fraction == 1.0
+
+
+def test_the_disk_layer_keeps_its_byte_bound_but_never_the_file_just_written(tmp_path, model):
+    cache = FwCache(capacity=1, directory=tmp_path, max_disk_bytes=1)
+    for depth in (2, 3, 4):
+        cache.get_or_build(model, depth)
+        files = list(tmp_path.glob("fw-*.npz"))
+        assert [p.name for p in files] == [cache.path_for(cache_key(model, depth)).name]
+    assert cache.disk_usage().evicted == 2
+
+
+def test_a_file_that_would_decompress_past_the_limit_is_refused_unread(tmp_path, model):
+    import zipfile
+
+    cache = FwCache(capacity=1, directory=tmp_path, max_file_bytes=1 << 20)
+    fw, _ = cache.get_or_build(model, 3)
+    path = cache.path_for(cache_key(model, 3))
+    # a small file whose members decompress to 64 MiB (zeros compress ~1000x)
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("header.npy", b"\0" * (64 << 20))
+    assert path.stat().st_size < (1 << 20)
+    fresh = FwCache(capacity=1, directory=tmp_path, max_file_bytes=1 << 20)
+    fw2, hit = fresh.get_or_build(model, 3)
+    assert not hit and fresh.stats.builds == 1   # refused, rebuilt, and the file replaced
+    _same_fw(fw, fw2)
+    assert FwCache(capacity=1, directory=tmp_path).get_or_build(model, 3)[1]
+
+
+@pytest.mark.parametrize("key", ["max_disk_files", "max_disk_bytes", "max_file_bytes"])
+@pytest.mark.parametrize("value", [0, -1, 2.5, True, None])
+def test_disk_bounds_must_be_positive_integers(tmp_path, key, value):
+    with pytest.raises(ParameterError, match=key):
+        FwCache(directory=tmp_path, **{key: value})
