@@ -61,6 +61,7 @@ class PlannerCells:
 
         self.periodic = np.asarray(model.periodic, dtype=bool)
         self.nodes = np.nonzero(self.feasible)[0]
+        self._locator = fwgraph.IntegerLocator(fw) if self.raster is None else None
         self._matrices: dict = {}
 
     def matrix(self, g: nx.Graph, weight: str, alpha: float) -> scipy.sparse.csr_matrix:
@@ -82,6 +83,24 @@ class PlannerCells:
             m = scipy.sparse.csr_matrix((w, (u, v)), shape=(n, n))
             self._matrices[key] = m
         return m
+
+    def leaf_of_cells(self, cell: np.ndarray) -> np.ndarray:
+        """Leaf row of each finest cell (m, n) (integer coordinates; periodic axes wrapped,
+        -1 for a cell outside a bounded axis)."""
+        cell = np.array(cell, dtype=np.int64, copy=True).reshape(-1, self.lower.size)
+        cell[:, self.periodic] %= self.size
+        inside = np.all((cell >= 0) & (cell < self.size), axis=1)
+        out = np.full(cell.shape[0], -1, dtype=np.int64)
+        if self.raster is not None:
+            out[inside] = self.raster[linear_index(cell[inside], self.size)]
+        else:
+            out[inside] = self._locator(cell[inside])
+        return out
+
+    def feasible_cells(self, cell: np.ndarray) -> np.ndarray:
+        """Whether each finest cell (m, n) (integer coordinates) lies in a feasible leaf."""
+        leaf = self.leaf_of_cells(cell)
+        return (leaf >= 0) & self.feasible[np.maximum(leaf, 0)]
 
     def leaf(self, fw: ForceWorkspace, q: np.ndarray) -> np.ndarray:
         """Leaf row of each point q (m, n) (rad, any angles; periodic axes wrapped)."""

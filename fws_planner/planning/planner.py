@@ -1,22 +1,26 @@
 """Paths inside one force workspace (design note, section 5).
 
-:func:`plan` joins a start and a goal configuration through the search graph of
-:mod:`fws_planner.planning.graph` (feasible leaves, face neighbours, the +-pi seam included) with
-Dijkstra, under one of two edge weights:
+:func:`plan` joins a start and a goal configuration under one of three weights:
 
-* ``distance``: body travel ||x1 - x2|| between the cell centres (m);
-* ``margin``: ||x1 - x2|| * ((1/d1 + 1/d2) / 2) ** alpha, d = d*/W at the centres.
+* ``distance``: body travel. Dijkstra on the search graph of
+  :mod:`fws_planner.planning.graph` (feasible leaves, face neighbours, the +-pi seam
+  included), weight ||x1 - x2|| between cell centres;
+* ``margin``: the integral of (W/d*)^alpha along the body path, the paper's criterion.
+  Dijkstra on the fine grid of :mod:`fws_planner.planning.finegrid` (grid points in
+  feasible leaves, d* at each, certified edges), weight ||x1 - x2|| ((W/d1 + W/d2)/2)^alpha;
+* ``bottleneck``: the widest path, the one that keeps the largest smallest d*, and the
+  shortest among those within 1 % of it (:mod:`fws_planner.planning.route`).
 
-The chain of cell centres is then refined: greedy shortcuts (a straight joint-space
-segment replaces a run of vertices when every point sampled along it, at a quarter of the
-finest cell side, lies in a feasible leaf and the segment does not cost more under the
-chosen weight than the run it replaces, so the margin path keeps away from obstacles),
-then two passes of corner cutting (Chaikin) under the same two checks, then each segment
-is subdivided so that consecutive waypoints are at most ``spacing`` apart in joint space
-(rad). Subdividing keeps the polyline itself, so every waypoint and every straight
-segment between waypoints lies in feasible cells. Finally the whole path is re-checked
-afresh with :func:`verify_path` (d* of the margin route at the waypoints and at points
-sampled on every segment).
+The route is then refined (:mod:`fws_planner.planning.refine`): straight runs merged,
+shortcuts (the cheapest chain through the route's vertices), two passes of corner
+cutting, each new segment accepted only if it is *certified* (it lies in
+the union of closed feasible leaves, checked exactly against the finest grid by
+:func:`~fws_planner.planning.certify.certify`) and costs no more under the weight,
+measured along the segment with d* afresh. Each segment is then subdivided so that
+consecutive waypoints are at most ``spacing`` apart in joint space (rad); subdividing
+keeps the polyline. Every straight segment of the result is certified again and reported
+in ``segment_checks`` (``"cells"``), and the whole path is re-checked with d* afresh by
+:func:`verify_path` (waypoints and points sampled on every segment).
 
 Waypoints carry the body position in ``world`` (stance frame + (0, y_offset)), the three
 joint torques (N m) and the tangential/normal ratio at each contact at the squeeze that
@@ -25,9 +29,11 @@ maximises the margin, and d* (N). Angles are unwrapped along the path: a path ac
 
 A start or goal lying in an unresolved (mixed) leaf but feasible itself is joined to a
 nearby feasible leaf by a straight segment checked pointwise (d* > 0, reach, joint
-ranges) at dense samples. Failures raise :class:`~fws_planner.exceptions.PlanningError`
-with ``reason`` ``start_infeasible``, ``goal_infeasible`` or ``no_connection`` and a
-message naming the constraints that bind at the refused configuration.
+ranges) at dense samples; those segments are reported as ``"sampled"`` (the only
+segments of a path that are not certified by cells). Failures raise
+:class:`~fws_planner.exceptions.PlanningError` with ``reason`` ``start_infeasible``,
+``goal_infeasible`` or ``no_connection`` and a message naming the constraints that bind
+at the refused configuration.
 
 Example
 -------
@@ -35,8 +41,8 @@ Example
 >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
 >>> a = resolve_body(fw, (0.8, 0.55)); b = resolve_body(fw, (0.85, 0.0))
 >>> path = plan(fw, a, b, weight="distance")
->>> path.min_d_star > 0, sorted(path.waypoints[0].to_dict())
-(True, ['body', 'd_star', 'friction_ratio', 'q', 'torques'])
+>>> path.min_d_star > 0, path.certified, sorted(path.waypoints[0].to_dict())
+(True, True, ['body', 'd_star', 'friction_ratio', 'q', 'torques'])
 """
 
 from __future__ import annotations
@@ -46,7 +52,6 @@ import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
 import numpy.typing as npt
 
@@ -56,12 +61,15 @@ from fws_planner.core.files import json_safe
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning import graph as fwgraph
 from fws_planner.planning.cells import PlannerCells, planner_cells
-from fws_planner.planning.refine import (
-    resample,
-    sample_segments,
-    shortcut,
-    smooth,
-    unwrap,
+from fws_planner.planning.certify import certify
+from fws_planner.planning.finegrid import GRID_LEVEL
+from fws_planner.planning.objective import Objective, path_cost
+from fws_planner.planning.refine import refine_path, resample, sample_segments, unwrap
+from fws_planner.planning.route import (
+    cell_path,
+    cell_path_reference,
+    grid_route,
+    no_connection,
 )
 from fws_planner.planning.verify import pointwise_margin, verify_path
 from fws_planner.planning.waypoint import Waypoint
@@ -73,7 +81,14 @@ if TYPE_CHECKING:
 #: Default joint-space distance between consecutive waypoints (rad).
 DEFAULT_SPACING = 0.05
 #: Weights accepted by :func:`plan`.
-WEIGHTS = ("distance", "margin")
+WEIGHTS = ("distance", "margin", "bottleneck")
+#: How each segment of a path was checked: exactly against the feasible cells, or (an
+#: attach segment of an endpoint in a mixed leaf) pointwise at dense samples.
+CHECK_CELLS, CHECK_SAMPLED = "cells", "sampled"
+
+__all__ = ["CHECK_CELLS", "CHECK_SAMPLED", "DEFAULT_SPACING", "WEIGHTS", "PlannedPath",
+           "attach", "blocking_constraints", "cell_path_reference", "make_waypoints", "plan",
+           "resolve_body", "verify_path"]
 
 
 # --------------------------------------------------------------------------- results
@@ -86,18 +101,28 @@ class PlannedPath:
     waypoints: the waypoints, start first.
     length_body: body travel along the waypoints (m).
     min_d_star: smallest d* (N) at the waypoints and on the sampled segments between them.
-    weight: ``distance`` or ``margin``.
+    weight: ``distance``, ``margin`` or ``bottleneck``.
     goal_q: the configuration reached (rad, unwrapped like the waypoints).
     goal_adjusted: True when the requested goal was replaced by the nearest feasible one.
     stats: counts and timing (graph size, cells on the path, vertices, seconds, ...).
+    certified: every straight segment between consecutive waypoints lies in the union of
+        the closed feasible leaves (checked exactly, :func:`~.certify.certify`), except the
+        attach segments of a start or goal in a mixed leaf, checked pointwise at dense
+        samples: the continuous polyline is feasible.
+    segment_checks: per segment (len(waypoints) - 1 entries), ``"cells"`` (certified by the
+        feasible cells) or ``"sampled"`` (an attach segment, dense pointwise check).
+    cost: the path's cost under its own weight (m), measured along the path
+        (:func:`~fws_planner.planning.objective.path_cost`).
 
     Examples
     --------
     >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
     >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
     >>> p = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.85, 0.0)))
-    >>> p.qs.shape[1], p.bodies.shape[1], sorted(p.to_dict())[:3]
-    (2, 2, ['goal_adjusted', 'goal_q', 'length_body'])
+    >>> p.qs.shape[1], p.bodies.shape[1], p.certified, p.fully_certified
+    (2, 2, True, True)
+    >>> sorted(p.to_dict())[:4]
+    ['certified', 'cost', 'fully_certified', 'goal_adjusted']
     """
 
     waypoints: tuple[Waypoint, ...]
@@ -107,6 +132,9 @@ class PlannedPath:
     goal_q: tuple[float, ...]
     goal_adjusted: bool
     stats: dict[str, Any] = field(default_factory=dict)
+    certified: bool = False
+    segment_checks: tuple[str, ...] = ()
+    cost: float = math.nan
 
     @property
     def qs(self) -> np.ndarray:
@@ -118,6 +146,11 @@ class PlannedPath:
         """Waypoint body positions in ``world`` as a (k, 2) array (m)."""
         return np.array([w.body for w in self.waypoints], dtype=float)
 
+    @property
+    def fully_certified(self) -> bool:
+        """Every segment is certified by the feasible cells (none merely sampled)."""
+        return self.certified and all(c == CHECK_CELLS for c in self.segment_checks)
+
     def __repr__(self) -> str:
         adjusted = ", goal_adjusted=True" if self.goal_adjusted else ""
         return (f"PlannedPath(weight={self.weight!r}, waypoints={len(self.waypoints)}, "
@@ -125,6 +158,9 @@ class PlannedPath:
                 f"{adjusted})")
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON form: ``waypoints``, ``length_body`` (m), ``min_d_star`` (N), ``weight``,
+        ``goal_q`` (rad), ``goal_adjusted``, ``certified``, ``fully_certified``,
+        ``segment_checks``, ``cost`` (m), ``stats``."""
         return {
             "waypoints": [w.to_dict() for w in self.waypoints],
             "length_body": float(self.length_body),
@@ -132,6 +168,10 @@ class PlannedPath:
             "weight": self.weight,
             "goal_q": [float(v) for v in self.goal_q],
             "goal_adjusted": bool(self.goal_adjusted),
+            "certified": bool(self.certified),
+            "fully_certified": bool(self.fully_certified),
+            "segment_checks": list(self.segment_checks),
+            "cost": json_safe(float(self.cost)),
             "stats": dict(self.stats),
         }
 
@@ -299,50 +339,16 @@ def _nearest_goal(fw, cells: PlannerCells, goal: np.ndarray, comp: np.ndarray, c
     return wrap_into(model, cand[best]), float(dist[best])
 
 
-# --------------------------------------------------------------------------- search
-def _cell_path(fw, g: nx.Graph, s: int, t: int, weight: str, alpha: float) -> list[int]:
-    """Leaves from s to t minimising the weight: Dijkstra on a cached sparse matrix."""
-    if s == t:
-        return [s]
-    from scipy.sparse.csgraph import dijkstra
-
-    cells = planner_cells(fw)
-    M = cells.matrix(g, weight, alpha)
-    si, ti = np.searchsorted(cells.nodes, [s, t])
-    _, pred = dijkstra(M, directed=False, indices=int(si), return_predecessors=True)
-    if pred[ti] < 0:
-        raise PlanningError(f"no feasible connection at this resolution (depth {fw.depth}) "
-                            "between start and goal", "no_connection")
-    out = [int(ti)]
-    while out[-1] != si:
-        out.append(int(pred[out[-1]]))
-    return [int(cells.nodes[i]) for i in reversed(out)]
-
-
-def cell_path_reference(fw: ForceWorkspace, s: int, t: int, weight: str = "distance",
-                        alpha: float = 5.0) -> list[int]:
-    """Reference route for :func:`_cell_path`: networkx's Dijkstra on the search graph with
-    the weight computed edge by edge from the node margins."""
-    g = fwgraph.search_graph(fw)
-    scale = float(getattr(fw.model, "force_scale", 1.0))
-    dn = fw.d_star / scale
-
-    def w(u: int, v: int, e: dict[str, Any]) -> float:
-        if weight == "distance":
-            return e["distance"]
-        return e["distance"] * (0.5 * (1.0 / dn[u] + 1.0 / dn[v])) ** alpha
-
-    return [int(c) for c in nx.dijkstra_path(g, s, t, weight=w)]
-
-
+# --------------------------------------------------------------------------- planning
 def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
          weight: str = "distance", alpha: float = 5.0,
          spacing: float = DEFAULT_SPACING, tolerance: float = 0.0,
          y_offset: float = 0.0) -> PlannedPath:
     """Plan a path from ``start_q`` to ``goal_q`` inside one force workspace.
 
-    Dijkstra over the feasible cells, then refinement into a polyline (see the module
-    docstring), re-checked afresh with :func:`~fws_planner.planning.verify.verify_path`.
+    A route through the feasible cells (cell graph or fine grid, by weight), then
+    refinement into a polyline of certified segments (see the module docstring),
+    re-checked afresh with :func:`~fws_planner.planning.verify.verify_path`.
 
     Parameters
     ----------
@@ -351,7 +357,9 @@ def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
     start_q, goal_q : sequence of float
         Start and goal configurations (rad).
     weight : str
-        ``"distance"`` (shortest body travel) or ``"margin"`` (steers clear of the limits).
+        ``"distance"`` (shortest body travel), ``"margin"`` (steers clear of the limits:
+        the least integral of (W/d*)^alpha) or ``"bottleneck"`` (the largest smallest d*,
+        then the shortest within 1 % of it).
     alpha : float
         Exponent of the margin weight (-), default 5 as in the paper.
     spacing : float
@@ -366,7 +374,9 @@ def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
     Returns
     -------
     PlannedPath
-        Waypoints from start to goal, body travel (m), min d* (N) and statistics.
+        Waypoints from start to goal, body travel (m), min d* (N), the certificate of
+        every segment (``certified``, ``segment_checks``), the cost under the weight (m)
+        and statistics.
 
     Raises
     ------
@@ -417,8 +427,7 @@ def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
         if attach(fw, cells, goal, comp) is None:
             err = _refusal(fw, goal, "goal")
         else:
-            err = PlanningError(f"no feasible connection at this resolution (depth {fw.depth}) "
-                                "between start and goal", "no_connection")
+            err = no_connection(fw)
         if tolerance > 0:
             near = _nearest_goal(fw, cells, goal, comp, component, tolerance)
             if near is None:
@@ -430,45 +439,104 @@ def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
         if g_att is None:
             raise err
     g_leaf, g_pts = g_att
-
-    cell_path = _cell_path(fw, g, s_leaf, g_leaf, weight, alpha)
-    centres = cells.centres[cell_path]
-    # start (and its attach segment), cell centres, goal (attach segment reversed)
-    raw = np.vstack([s_pts, centres, g_pts[::-1]])
-    raw = unwrap(model, raw)
+    core, obj, route_stats = _route(fw, g, s_leaf, g_leaf, s_pts, g_pts, weight, alpha)
+    # start (and its attach segment), the route, goal (attach segment reversed)
+    raw = unwrap(model, np.vstack([s_pts[:-1], core, g_pts[::-1][1:]]))
     n_head, n_tail = s_pts.shape[0] - 1, g_pts.shape[0] - 1
-    core = raw[n_head:raw.shape[0] - n_tail]
-    refined = smooth(fw, cells, shortcut(fw, cells, core, weight, alpha), weight, alpha)
-    poly = np.vstack([raw[:n_head], refined, raw[raw.shape[0] - n_tail:]])
-    qs = resample(poly, float(spacing))
-    min_d = verify_path(model, qs)
-    if not min_d > 0:  # a mislabelled cell (paper test): fall back to the cell centres
-        qs = resample(raw, float(spacing))
-        min_d = verify_path(model, qs)
-        if not min_d > 0:
-            raise PlanningError(
-                f"the path through the feasible cells crosses d* = {min_d:.4g} N <= 0 (the FW "
-                f"was built with the {fw.test!r} test, whose labels can be wrong)",
-                "no_connection")
+    head, tail = raw[:n_head + 1], raw[raw.shape[0] - n_tail - 1:]
+    route_pts = raw[n_head:raw.shape[0] - n_tail]
+    result = _finish(fw, head, refine_path(fw, route_pts, obj), tail, spacing)
+    if result is None:  # a mislabelled cell (paper test): fall back to the route itself
+        result = _finish(fw, head, route_pts, tail, spacing)
+    if result is None:
+        raise PlanningError(
+            f"the path through the feasible cells is not feasible where checked afresh (the "
+            f"FW was built with the {fw.test!r} test, whose labels can be wrong)",
+            "no_connection")
+    qs, checks, min_d, n_vertices = result
     waypoints = make_waypoints(model, qs, y_offset)
     bodies = np.array([w.body for w in waypoints])
     length = float(np.sum(np.linalg.norm(np.diff(bodies, axis=0), axis=-1)))
     stats = {
         "graph_nodes": int(cells.nodes.size),
         "graph_edges": len(g.graph["edge_u"]),
-        "cells_on_path": len(cell_path),
-        "vertices": int(poly.shape[0]),
+        **route_stats,
+        "vertices": n_vertices,
         "waypoints": len(waypoints),
         "depth": fw.depth,
         "alpha": alpha,
         "spacing": float(spacing),
+        "sampled_segments": int(sum(c == CHECK_SAMPLED for c in checks)),
         "seconds": time.perf_counter() - t0,
     }
     if adjusted:
         stats["goal_requested"] = [float(v) for v in requested_goal]
         stats["goal_offset_body"] = offset
+    cost = length if weight != "margin" else path_cost(model, qs, weight, alpha, cells.step)
     return PlannedPath(tuple(waypoints), length, min_d, weight, tuple(float(v) for v in qs[-1]),
-                       adjusted, stats)
+                       adjusted, stats, True, checks, cost)
+
+
+def _route(fw: ForceWorkspace, g: Any, s_leaf: int, g_leaf: int, s_pts: np.ndarray,
+           g_pts: np.ndarray, weight: str,
+           alpha: float) -> tuple[np.ndarray, Objective, dict[str, Any]]:
+    """The route between the attach points (cell chain or fine grid), the objective of its
+    refinement and what to report of it."""
+    cells = planner_cells(fw)
+    s_in, g_in = s_pts[-1], g_pts[-1]
+    if weight == "distance":
+        leaves = cell_path(fw, g, s_leaf, g_leaf, weight, alpha)
+        core = np.vstack([s_in[None], cells.centres[leaves], g_in[None]])
+        return core, Objective(weight, alpha, step=_step(fw)), {"cells_on_path": len(leaves)}
+    ends = np.vstack([_dense(s_pts, cells.step), _dense(g_pts, cells.step)])
+    end_floor = float(np.min(pointwise_margin(fw.model, ends)))
+    route = grid_route(fw, s_in, g_in, weight, alpha, cells.step, end_floor)
+    info: dict[str, Any] = {"grid_nodes_on_path": route.nodes}
+    if weight == "bottleneck":
+        info.update(widest_d_star=route.widest, bottleneck_floor=route.floor)
+    return route.points, Objective(weight, alpha, route.floor, _step(fw)), info
+
+
+def _step(fw: ForceWorkspace) -> float:
+    """Sampling step (rad) of the refinement's costs: the fine grid's spacing, at most a
+    finest cell side (a quarter of one by default)."""
+    cells = planner_cells(fw)
+    return float(min(np.min(cells.finest), np.min(cells.span) / (1 << GRID_LEVEL)))
+
+
+def _dense(pts: np.ndarray, step: float) -> np.ndarray:
+    """Points along the polyline(s) pts (rad) at most ``step`` apart (a single point too)."""
+    if pts.shape[0] < 2:
+        return pts
+    return sample_segments(pts[:-1], pts[1:], step)[0]
+
+
+def _finish(fw: ForceWorkspace, head: np.ndarray, core: np.ndarray, tail: np.ndarray,
+            spacing: float) -> tuple[np.ndarray, tuple[str, ...], float, int] | None:
+    """Waypoints of head + core + tail resampled to ``spacing``, with the check of every
+    segment; None if a core segment is not certified or d* afresh is not positive.
+
+    Returns (qs, segment checks, min d* (N), vertices before resampling).
+    """
+    cells = planner_cells(fw)
+    parts = [resample(head, spacing), resample(core, spacing), resample(tail, spacing)]
+    qs = np.vstack([parts[0], parts[1][1:], parts[2][1:]])
+    n_seg = [p.shape[0] - 1 for p in parts]
+    attach_seg = np.zeros(qs.shape[0] - 1, dtype=bool)
+    attach_seg[:n_seg[0]] = True
+    attach_seg[n_seg[0] + n_seg[1]:] = True
+    ok = certify(fw, qs[:-1], qs[1:]) if qs.shape[0] > 1 else np.zeros(0, bool)
+    checks = [CHECK_CELLS] * ok.size
+    for i in np.nonzero(~ok)[0]:
+        if not attach_seg[i]:
+            return None
+        if not np.all(pointwise_margin(fw.model, _dense(qs[i:i + 2], cells.step / 2)) > 0):
+            return None
+        checks[i] = CHECK_SAMPLED
+    min_d = verify_path(fw.model, qs)
+    if not min_d > 0:
+        return None
+    return qs, tuple(checks), min_d, head.shape[0] + core.shape[0] + tail.shape[0] - 2
 
 
 def make_waypoints(model: RobotModel, qs: np.ndarray, y_offset: float = 0.0) -> list[Waypoint]:

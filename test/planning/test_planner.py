@@ -67,7 +67,8 @@ def test_waypoint_d_star_agrees_with_the_lp(fw2, paths):
 
 def test_fast_dijkstra_agrees_with_networkx_reference(fw2):
     from fws_planner.planning.graph import search_graph
-    from fws_planner.planning.planner import _cell_path, cell_path_reference
+    from fws_planner.planning.route import cell_path as _cell_path
+    from fws_planner.planning.route import cell_path_reference
 
     g = search_graph(fw2)
     comp = components(fw2)
@@ -243,6 +244,9 @@ class Shifted:
 
     def ratio_box(self, lo, hi):
         return self.base.ratio_box(lo - self.offset, hi - self.offset)
+
+    def ratio_gradient_box(self, lo, hi):
+        return self.base.ratio_gradient_box(lo - self.offset, hi - self.offset)
 
     def ik_body(self, X, elbow="down"):
         q = self.base.ik_body(X, elbow) + self.offset

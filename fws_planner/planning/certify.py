@@ -1,0 +1,188 @@
+"""Certified segments: a straight joint-space segment inside the union of feasible leaves.
+
+A leaf labelled feasible is proven feasible on its closed box (the cell tests bound the
+closed box), so a segment every point of which lies in some closed feasible box is
+feasible along its whole length, not only at samples. :func:`certify` decides that
+exactly against the boxes of the finest grid of the FW (every leaf is a union of finest
+cells): the segment is cut at every grid line it crosses into pieces, each piece lies in
+one finest cell (or, along a grid line, in the closure of the two cells on either side),
+and the segment is certified iff every piece lies in the closure of a cell of a feasible
+leaf. Crossing points lie in the closures of the pieces on both sides.
+
+Coordinates are the ideal dyadic grid lower + k (upper - lower) / 2^depth of the FW's box,
+with the float values of the segment's end points read exactly; angles on periodic axes
+need not be wrapped (a segment may cross the +-pi seam).
+
+* :func:`certify` - vectorised in floats, all segments at once; a segment whose pieces
+  come within 1e-9 of a cell boundary in grid units (a piece along a grid line, a pass
+  through a corner, a tiny piece) is re-checked exactly;
+* :func:`certify_reference` - exact rational arithmetic (``fractions.Fraction``), one
+  segment and one piece at a time, each piece tested at its rational midpoint. The tests
+  hold the two to the same answer.
+
+Example
+-------
+>>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+>>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=5)
+>>> feas = fw.centres[fw.label == 1]
+>>> bool(certify(fw, feas[:1], feas[:1])[0])         # a point of a feasible leaf
+True
+>>> bool(certify(fw, feas[:1], feas[:1] + [[2 * np.pi, 0.0]])[0])  # once round q1
+False
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from fractions import Fraction
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from fws_planner.planning.cells import PlannerCells, planner_cells
+
+if TYPE_CHECKING:
+    from fws_planner.core.tree import ForceWorkspace
+
+#: Pieces closer than this (grid units) to a cell boundary are re-checked exactly.
+EXACT_MARGIN = 1e-9
+
+
+def certify(fw: ForceWorkspace, a: np.ndarray, b: np.ndarray, exact: bool = True) -> np.ndarray:
+    """Whether each segment a[i] -> b[i] lies in the union of the closed feasible leaves.
+
+    Parameters
+    ----------
+    fw : ForceWorkspace
+        The FW.
+    a, b : numpy.ndarray
+        (m, n) end points (rad), unwrapped (a periodic axis may leave the box).
+    exact : bool
+        Re-check a segment that passes within :data:`EXACT_MARGIN` of a cell boundary in
+        exact arithmetic; False answers False for it (conservative, fast: for candidates
+        that may be refused, like a shortcut).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,) bool: True where the whole segment is proven feasible.
+    """
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    b = np.atleast_2d(np.asarray(b, dtype=float))
+    if a.shape[0] == 0:
+        return np.zeros(0, dtype=bool)
+    cells = planner_cells(fw)
+    ok, doubtful = certify_units(cells, (a - cells.lower) / cells.finest,
+                                 (b - cells.lower) / cells.finest)
+    for i in np.nonzero(doubtful)[0]:
+        ok[i] = _certify_one(fw, a[i], b[i]) if exact else False
+    return ok
+
+
+def certify_units(cells: PlannerCells, ua: np.ndarray,
+                  ub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The certificate of segments given in finest-cell units (cell k spans [k, k + 1)),
+    in floats: a piece within :data:`EXACT_MARGIN` of a cell boundary makes its segment
+    ``doubtful`` (to be re-checked exactly).
+
+    Returns
+    -------
+    tuple
+        (ok (m,) bool, doubtful (m,) bool).
+    """
+    m = ua.shape[0]
+    t, owner = _crossings(ua, ub)
+    order = np.lexsort((t, owner))
+    t, owner = t[order], owner[order]
+    same = owner[1:] == owner[:-1]
+    t0, t1, own = t[:-1][same], t[1:][same], owner[:-1][same]
+    p = ua[own] + (0.5 * (t0 + t1))[:, None] * (ub - ua)[own]
+    near = np.abs(p - np.round(p)) < EXACT_MARGIN
+    # an end point within the margin of a grid line may lie on its other side exactly
+    ends = np.abs(np.concatenate([ua, ub], axis=1) - np.round(np.concatenate([ua, ub],
+                                                                              axis=1)))
+    doubtful = np.any(ends < EXACT_MARGIN, axis=1)
+    doubtful[own[near.any(axis=1) | (t1 - t0 < EXACT_MARGIN)]] = True
+    ok = np.ones(m, dtype=bool)
+    np.logical_and.at(ok, own, cells.feasible_cells(np.floor(p).astype(np.int64)))
+    return ok, doubtful
+
+
+def _crossings(ua: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Parameters t in [0, 1] of the segment ends and of every grid-line crossing, with the
+    segment of each (unsorted)."""
+    m, n = ua.shape
+    ts = [np.zeros(m), np.ones(m)]
+    owners = [np.arange(m), np.arange(m)]
+    for i in range(n):
+        lo = np.minimum(ua[:, i], ub[:, i])
+        hi = np.maximum(ua[:, i], ub[:, i])
+        first = np.floor(lo).astype(np.int64) + 1          # integers strictly above lo
+        count = np.maximum(0, np.ceil(hi).astype(np.int64) - first)  # ... and below hi
+        if not count.any():
+            continue
+        own = np.repeat(np.arange(m), count)
+        start = np.concatenate([[0], np.cumsum(count)[:-1]])
+        g = first[own] + (np.arange(own.size) - start[own])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tt = (g - ua[own, i]) / (ub[own, i] - ua[own, i])
+        ts.append(np.clip(tt, 0.0, 1.0))
+        owners.append(own)
+    return np.concatenate(ts), np.concatenate(owners)
+
+
+def _exact_units(fw: ForceWorkspace, q: np.ndarray) -> list[Fraction]:
+    """Grid coordinates (finest cells) of q, in exact rational arithmetic."""
+    model = fw.model
+    size = 1 << fw.depth
+    return [(Fraction(float(q[j])) - Fraction(float(model.lower[j]))) * size
+            / (Fraction(float(model.upper[j])) - Fraction(float(model.lower[j])))
+            for j in range(model.dim)]
+
+
+def _certify_one(fw: ForceWorkspace, a: np.ndarray, b: np.ndarray) -> bool:
+    """Exact certificate of one segment (rational arithmetic); see :func:`certify`."""
+    cells = planner_cells(fw)
+    ua, ub = _exact_units(fw, a), _exact_units(fw, b)
+    ts = {Fraction(0), Fraction(1)}
+    for x, y in zip(ua, ub):
+        if x == y:
+            continue
+        lo, hi = min(x, y), max(x, y)
+        for g in range(math.floor(lo) + 1, math.ceil(hi)):
+            ts.add((g - x) / (y - x))
+    ts_sorted = sorted(ts)
+    for t0, t1 in itertools.pairwise(ts_sorted):
+        tm = (t0 + t1) / 2
+        choices = []
+        for x, y in zip(ua, ub):
+            p = x + tm * (y - x)
+            k = math.floor(p)
+            # on a grid line (a constant coordinate): the closures of both sides contain it
+            choices.append((k - 1, k) if x == y and p == k else (k,))
+        combos = np.array(np.meshgrid(*choices, indexing="ij"), dtype=np.int64)
+        combos = combos.reshape(len(choices), -1).T
+        if not cells.feasible_cells(combos).any():
+            return False
+    return True
+
+
+def certify_reference(fw: ForceWorkspace, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Exact reference of :func:`certify`: every segment in rational arithmetic.
+
+    Parameters
+    ----------
+    fw : ForceWorkspace
+        The FW.
+    a, b : numpy.ndarray
+        (m, n) end points (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,) bool.
+    """
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    b = np.atleast_2d(np.asarray(b, dtype=float))
+    return np.array([_certify_one(fw, a[i], b[i]) for i in range(a.shape[0])], dtype=bool)

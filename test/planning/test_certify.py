@@ -1,0 +1,235 @@
+"""Certified paths: the exact segment/box certificate (fast route against the rational
+reference), plans whose every segment is certified (across the +-pi seam and through a
+narrow passage), the fine grid and the widest-path search against brute force."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_planner import A_BODY, B_BODY, Shifted
+
+from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+from fws_planner.core import margin
+from fws_planner.core.interval import Interval
+from fws_planner.core.robot import FEASIBLE
+from fws_planner.exceptions import PlanningError
+from fws_planner.planning.certify import certify, certify_reference
+from fws_planner.planning.finegrid import fine_grid
+from fws_planner.planning.planner import plan, resolve_body, verify_path
+
+
+@pytest.fixture(scope="module")
+def fw2():
+    return build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
+
+
+def _dense_ok(model, qs, k=64):
+    t = np.linspace(0.0, 1.0, k)
+    pts = (qs[:-1, None, :] + t[None, :, None] * np.diff(qs, axis=0)[:, None, :])
+    return margin.feasible(model, pts.reshape(-1, qs.shape[1])).all()
+
+
+def test_fast_certificate_agrees_with_the_rational_reference(fw2):
+    rng = np.random.default_rng(0)
+    feas = fw2.centres[fw2.label == FEASIBLE]
+    a = feas[rng.integers(0, len(feas), 400)] + rng.uniform(-0.06, 0.06, (400, 2))
+    b = a + rng.uniform(-0.4, 0.4, (400, 2))
+    side = 2 * np.pi / 64
+    grid = np.round((a + np.pi) / side) * side - np.pi  # cell corners
+    cases = [
+        (a, b),                                           # generic
+        (grid, grid + [3 * side, 0.0]),                   # along grid lines
+        (grid, grid + [2 * side, 2 * side]),              # through corners
+        (grid + [0.5 * side, 0.0], grid + [0.5 * side, 2 * side]),  # on a line, mid-cell
+        (a, a),                                           # points
+        (np.full((20, 2), [3.0, 1.0]), np.full((20, 2), [3.0 + 0.6, 1.0])),  # the seam
+    ]
+    for x, y in cases:
+        fast = certify(fw2, x, y)
+        assert np.array_equal(fast, certify_reference(fw2, x, y))
+    assert 0.2 < certify(fw2, a, b).mean() < 0.95
+
+
+def test_certificate_is_exact_next_to_a_face_between_feasible_and_other(fw2):
+    # a segment a hair (1e-12 rad) inside a feasible leaf along its top face is certified,
+    # the same a hair (1e-9 rad) across the face in a leaf that is not feasible is not
+    feas = np.nonzero(fw2.label == FEASIBLE)[0]
+    found = 0
+    for i in feas:
+        lo, hi = fw2.lo[i], fw2.hi[i]
+        w = hi[0] - lo[0]
+        above = fw2.label_at(np.array([[0.5 * (lo[0] + hi[0]), hi[1] + 1e-6]]))[0]
+        if above == FEASIBLE:
+            continue
+        a = np.array([[lo[0] + 0.25 * w, hi[1]]])
+        b = np.array([[hi[0] - 0.25 * w, hi[1]]])
+        for dy, want in ((-1e-12, True), (1e-9, False)):
+            x, y = a + [0.0, dy], b + [0.0, dy]
+            assert certify(fw2, x, y)[0] == want == certify_reference(fw2, x, y)[0]
+        found += 1
+        if found == 5:
+            break
+    assert found == 5
+
+
+@pytest.mark.parametrize("weight", ("distance", "margin", "bottleneck"))
+def test_every_segment_of_a_plan_is_certified(fw2, weight):
+    a, b = resolve_body(fw2, A_BODY), resolve_body(fw2, B_BODY)
+    p = plan(fw2, a, b, weight=weight)
+    qs = p.qs
+    assert p.certified and p.fully_certified
+    assert p.segment_checks == ("cells",) * (len(qs) - 1)
+    assert certify_reference(fw2, qs[:-1], qs[1:]).all()
+    assert _dense_ok(fw2.model, qs)
+    doc = p.to_dict()
+    assert doc["certified"] is True and len(doc["segment_checks"]) == len(qs) - 1
+    assert doc["cost"] > 0
+
+
+def test_a_start_in_a_mixed_leaf_is_attached_by_a_sampled_segment(fw2):
+    model = fw2.model
+    rng = np.random.default_rng(4)
+    mixed = np.nonzero(fw2.label == 2)[0]
+    goal = resolve_body(fw2, A_BODY)
+    for leaf in rng.permutation(mixed):
+        q = fw2.lo[leaf] + rng.uniform(0.3, 0.7, 2) * (fw2.hi[leaf] - fw2.lo[leaf])
+        if not margin.feasible(model, q[None])[0]:
+            continue
+        try:
+            p = plan(fw2, q, goal, weight="margin")
+        except PlanningError:
+            continue
+        assert p.certified and not p.fully_certified
+        assert p.segment_checks[0] == "sampled" and p.stats["sampled_segments"] >= 1
+        assert set(p.segment_checks[p.stats["sampled_segments"]:]) == {"cells"}
+        assert verify_path(model, p.qs) > 0
+        return
+    pytest.fail("no attachable start in a mixed leaf")
+
+
+def test_certified_path_across_the_seam():
+    base = PlanarClimber(ClimberParams.from_name("table2"))
+    shifted = Shifted(base, (np.pi, 0.0))
+    fw = build_force_workspace(shifted, depth=6)
+    a, b = resolve_body(fw, A_BODY), resolve_body(fw, B_BODY)
+    for weight in ("distance", "bottleneck"):
+        p = plan(fw, a, b, weight=weight)
+        qs = p.qs
+        assert np.any(np.abs(qs[:, 0]) > np.pi), "the path does not leave [-pi, pi)"
+        assert p.fully_certified
+        assert certify_reference(fw, qs[:-1], qs[1:]).all()
+        assert _dense_ok(shifted, qs)
+
+
+class Slot:
+    """A bounded 2-D test model whose feasible set is two blocks joined by a thin slot:
+    d* = f / 2 with f = max(q1^2 - 0.36, 0.0036 - q2^2) (feasible where |q1| > 0.6 or
+    |q2| < 0.06), on the box [-1, 1]^2 with no periodic axis."""
+
+    dim = 2
+    lower = np.array([-1.0, -1.0])
+    upper = np.array([1.0, 1.0])
+    periodic = (False, False)
+    row_names = ("slot", "push")
+    force_scale = 1.0
+
+    def key(self):
+        return "slot"
+
+    def body_position(self, q):
+        return np.asarray(q, dtype=float)[..., :2]
+
+    def reach(self, q):
+        return np.ones(np.asarray(q).shape[:-1])
+
+    def reach_box(self, lo, hi):
+        one = np.ones(lo.shape[0])
+        return Interval(one, one)
+
+    def joint_ok(self, q):
+        return np.ones(np.asarray(q).shape[:-1], dtype=bool)
+
+    def joint_box(self, lo, hi):
+        return np.full(lo.shape[0], FEASIBLE, dtype=np.int8)
+
+    def rows(self, q):
+        q = np.asarray(q, dtype=float)
+        f = np.maximum(q[..., 0] ** 2 - 0.36, 0.0036 - q[..., 1] ** 2)
+        G = np.broadcast_to(np.array([1.0, -1.0]), q.shape[:-1] + (2,))
+        return G, np.stack([f, np.zeros_like(f)], axis=-1)
+
+    def rows_box(self, lo, hi):
+        def sq(a, b):  # range of x^2 over [a, b]
+            lo2 = np.where((a <= 0) & (b >= 0), 0.0, np.minimum(a * a, b * b))
+            return lo2, np.maximum(a * a, b * b)
+
+        x_lo, x_hi = sq(lo[:, 0], hi[:, 0])
+        y_lo, y_hi = sq(lo[:, 1], hi[:, 1])
+        f_lo = np.maximum(x_lo - 0.36, 0.0036 - y_hi)
+        f_hi = np.maximum(x_hi - 0.36, 0.0036 - y_lo)
+        n = lo.shape[0]
+        G = Interval(np.tile([1.0, -1.0], (n, 1)), np.tile([1.0, -1.0], (n, 1)))
+        z = np.zeros(n)
+        return G, Interval(np.stack([f_lo, z], -1), np.stack([f_hi, z], -1))
+
+    def lp_rows(self, q):
+        G, R = self.rows(np.asarray(q, dtype=float))
+        return np.asarray(G)[:, None], np.asarray(R)
+
+
+@pytest.mark.parametrize("weight", ("distance", "margin", "bottleneck"))
+def test_certified_path_through_a_narrow_passage(weight):
+    model = Slot()
+    fw = build_force_workspace(model, depth=6)
+    start, goal = np.array([-0.8, 0.5]), np.array([0.8, 0.5])
+    p = plan(fw, start, goal, weight=weight, spacing=0.05)
+    qs = p.qs
+    assert p.fully_certified
+    assert certify_reference(fw, qs[:-1], qs[1:]).all()
+    assert _dense_ok(model, qs, k=128)
+    mid = qs[np.abs(qs[:, 0]) < 0.5]
+    assert mid.size and np.all(np.abs(mid[:, 1]) < 0.06)  # it went through the slot
+    # straight across is not certified: the blocks are joined only by the slot
+    assert not certify(fw, start[None], goal[None])[0]
+
+
+def test_widest_path_agrees_with_brute_force(fw2):
+    import scipy.sparse
+    from scipy.sparse.csgraph import connected_components
+
+    grid = fine_grid(fw2)
+    rng = np.random.default_rng(1)
+    u, v = grid.edge_u, grid.edge_v
+    cap = np.minimum(grid.d_star[u], grid.d_star[v])
+    for _ in range(6):
+        s, t = (int(x) for x in rng.choice(grid.size, 2, replace=False))
+        best = -np.inf
+        for level in np.unique(cap)[::-1][:: max(1, cap.size // 400)]:
+            keep = cap >= level
+            adj = scipy.sparse.coo_matrix((np.ones(int(keep.sum())), (u[keep], v[keep])),
+                                          shape=(grid.size, grid.size))
+            lab = connected_components(adj, directed=False)[1]
+            if lab[s] == lab[t]:
+                best = float(level)
+                break
+        w = grid.widest(s, t)
+        if np.isfinite(best):
+            assert w >= best - 1e-9  # at least the coarse search's level
+            assert w <= min(grid.d_star[s], grid.d_star[t]) + 1e-9
+        else:
+            assert not np.isfinite(w) or w <= cap.min() + 1e-9
+
+
+def test_margin_and_bottleneck_paths_near_the_dense_grid_optimum():
+    from fws_planner.bench.optimum import DenseGrid
+
+    fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=7)
+    a, b = resolve_body(fw, A_BODY), resolve_body(fw, B_BODY)
+    ref = DenseGrid(fw.model, level=9)
+    opt = ref.margin_optimum(a, b)
+    from fws_planner.planning.objective import path_cost
+
+    p = plan(fw, a, b, weight="margin")
+    assert path_cost(fw.model, p.qs, "margin", 5.0, 0.003) <= 1.1 * opt.value
+    q = plan(fw, a, b, weight="bottleneck")
+    assert verify_path(fw.model, q.qs, 64) >= 0.97 * ref.maximin(a, b)
