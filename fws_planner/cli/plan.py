@@ -133,6 +133,10 @@ def run(args: argparse.Namespace) -> int:
                 tolerance=tolerance)
     W = params.W
     note = " (goal adjusted to the nearest feasible one)" if path.goal_adjusted else ""
+    sampled = path.stats.get("sampled_segments", 0)
+    cert = ("certified" if path.fully_certified else
+            f"certified but {sampled} attach segments sampled" if path.certified else
+            "NOT certified")
 
     def draw(png: Path) -> None:
         from fws_planner.viz.plan_figures import save_plan_figure
@@ -142,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
     emit(plan_document(fw, path), args.out,
          f"plan {args.params} P={args.pose} depth={args.depth} {args.weight}: "
          f"{len(path.waypoints)} waypoints, {path.length_body:.3f} m of body travel, "
-         f"min d*/W {path.min_d_star / W:.3f}{note}", args.png, draw)
+         f"min d*/W {path.min_d_star / W:.3f}, {cert}{note}", args.png, draw)
     return 0
 
 
