@@ -72,7 +72,9 @@ def _tree_row(model, table: str, depth: int, test: str, cfg: BenchConfig,
     acc = tree_accuracy(fw, ref)
     return BuildRow(table, depth, test, tm.seconds, tm.cpu_seconds, reps,
                     fw.stats.d_star_evaluations, fw.n_leaves, acc.misclassified_area,
-                    acc.unresolved_area, acc.false_feasible_cells, acc.uniform_mixed_area)
+                    acc.unresolved_area, acc.false_feasible_cells, acc.uniform_mixed_area,
+                    coverage=acc.coverage, coverage_bound=acc.coverage_bound,
+                    decidable_mixed_area=acc.decidable_mixed_area)
 
 
 def _lp_labels(model, points: np.ndarray) -> tuple[np.ndarray, int]:

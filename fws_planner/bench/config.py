@@ -57,6 +57,11 @@ class BenchConfig:
         Seed of every random choice (numpy and OMPL).
     memory : bool
         Run the memory benchmark (one subprocess per parameter set).
+    optimum_level : int
+        The dense grid of the path-quality references has 2^optimum_level points per
+        axis (margin optimum; :mod:`fws_planner.bench.optimum`).
+    maximin_level : int
+        The same for the maximin reference (a binary search over connected components).
     name : str
         Name of the run shown in the report (``full``, ``quick``, ``tiny``).
     """
@@ -78,6 +83,8 @@ class BenchConfig:
     seed: int = 20240607
     memory: bool = True
     name: str = "full"
+    optimum_level: int = 10
+    maximin_level: int = 9
 
     @classmethod
     def full(cls) -> BenchConfig:
@@ -89,14 +96,16 @@ class BenchConfig:
         """``fws bench --quick``: table1 at depths 6 and 7, the paper test at 7 only, the
         LP grid on a random subset (extrapolated), OMPL limited to 0.3 s a query."""
         return cls(tables=("table1",), depths=(6, 7), paper_depths=(7,), repeats=3,
-                   lp_max_points=1500, lp_configs=200, time_limit=0.3, name="quick")
+                   lp_max_points=1500, lp_configs=200, time_limit=0.3, name="quick",
+                   optimum_level=9, maximin_level=8)
 
     @classmethod
     def tiny(cls) -> BenchConfig:
         """Smallest case (tests, doctests): seconds, not minutes."""
         return cls(tables=("table1",), depths=(3,), repeats=1, lp_max_points=40,
                    vector_configs=2000, lp_configs=5, plan_depth=5, pairs=2,
-                   disconnected_pairs=1, time_limit=0.05, memory=False, name="tiny")
+                   disconnected_pairs=1, time_limit=0.05, memory=False, name="tiny",
+                   optimum_level=6, maximin_level=6)
 
     @property
     def deepest(self) -> int:

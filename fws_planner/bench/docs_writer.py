@@ -59,13 +59,31 @@ def _build_table(build: list[dict[str, Any]]) -> str:
     base = {(r["table"], r["depth"]): r for r in build if r["method"] == "default"}
     return markdown_table(
         ["table", "depth", "method", "wall s", "cpu s", "x default (wall / cpu)",
-         "d* evals", "misclassified rad^2", "unresolved rad^2", "false-feasible cells",
-         "note"],
+         "d* evals", "misclassified rad^2", "unresolved rad^2", "decidable mixed rad^2",
+         "coverage (bound)", "false-feasible cells", "note"],
         [[r["table"], r["depth"], r["method"], r["seconds"], r["cpu_seconds"],
           _ratio_text(r, base.get((r["table"], r["depth"]))), r["d_star_evaluations"],
-          r["misclassified_area"], r["unresolved_area"], r["false_feasible_cells"],
+          r["misclassified_area"], r["unresolved_area"], r.get("decidable_mixed_area"),
+          (f"{fmt_value(r['coverage'])} ({fmt_value(r.get('coverage_bound'))})"
+           if r.get("coverage") is not None else "-"), r["false_feasible_cells"],
           (f"extrapolated from {r['extrapolated_from']} points"
            if r.get("extrapolated_from") else "")] for r in build])
+
+
+def _paths_table(rows: list[dict[str, Any]]) -> str:
+    return markdown_table(
+        ["depth", "weight", "body travel m", "min d*/W", "margin cost m", "x grid optimum",
+         "certified", "plan s"],
+        [[r["depth"], r["weight"], r["length_body"], r["min_d_star_over_w"], r["margin_cost"],
+          r["cost_ratio"], r["certified"], r["seconds"]] for r in rows])
+
+
+def _brackets_table(rows: list[dict[str, Any]]) -> str:
+    return markdown_table(
+        ["table", "depth", "feasible cm^2", "unresolved cm^2", "unresolved / feasible",
+         "truth cm^2", "truth in bracket"],
+        [[r["table"], r["depth"], r["feasible_area"] * 1e4, r["unresolved_area"] * 1e4,
+          r["bracket_ratio"], r["true_area"] * 1e4, r["inside"]] for r in rows])
 
 
 def _planning_table(summary: list[dict[str, Any]]) -> str:
@@ -96,6 +114,10 @@ def markdown_tables(doc: dict[str, Any]) -> str:
               r["max_abs_diff"]] for r in doc["throughput"]]))
     if doc.get("planning", {}).get("summary"):
         tables.append(_planning_table(doc["planning"]["summary"]))
+    if doc.get("paths", {}).get("rows"):
+        tables.append(_paths_table(doc["paths"]["rows"]))
+    if doc.get("brackets"):
+        tables.append(_brackets_table(doc["brackets"]))
     if doc.get("memory"):
         tables.append(markdown_table(
             ["table", "depth", "leaves", "graph nodes / edges", "retained MB",

@@ -7,13 +7,16 @@ knight neighbours that are feasible too (both end points; the segment itself is 
 checked, this is the truth the planner is measured against, not a planner), and answers
 
 * :meth:`DenseGrid.margin_optimum` - the least margin cost between two configurations:
-  Dijkstra under the planner's own weight ||x1 - x2|| ((W/d1 + W/d2)/2)^alpha;
+  Dijkstra under the planner's own weight ||x1 - x2|| ((W/d1 + W/d2)/2)^alpha, the start
+  and goal joined to every feasible grid point within :data:`JOIN_RADIUS` steps by a
+  straight segment whose cost is measured densely (near an endpoint of small d* that first
+  stretch dominates the cost of the whole path);
 * :meth:`DenseGrid.maximin` - the largest bottleneck (smallest d* along the path) between
   two configurations: the threshold at which they stop being connected, by a binary
   search over the sorted d* with connected components (the obviously correct route; the
   planner uses a maximum spanning tree);
 
-each start or goal joined to its nearest feasible grid point. A path's margin cost is
+the maximin's start or goal joined to its nearest feasible grid point. A path's margin cost is
 measured the same way for every planner, densely along its polyline
 (:func:`fws_planner.planning.objective.path_cost`).
 
@@ -27,24 +30,29 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from fws_planner.bench.reference import CHUNK, grid_points
+from fws_planner.bench.results import PairResult
 from fws_planner.core import margin
 from fws_planner.core.angles import nearest_image
-from fws_planner.planning.objective import path_cost
+from fws_planner.planning.objective import Objective, path_cost, segment_costs
 from fws_planner.planning.refine import unwrap
 
 if TYPE_CHECKING:
     import scipy.sparse
 
+    from fws_planner.bench.config import BenchConfig
     from fws_planner.core.climber import PlanarClimber
 
 #: Points per axis of the benchmark's dense grid: 2^OPTIMUM_LEVEL.
 OPTIMUM_LEVEL = 10
+#: The margin optimum leaves its start (reaches its goal) through any feasible grid point
+#: this many steps away on every axis.
+JOIN_RADIUS = 8
 _MOVES = ((1, 0), (0, 1), (1, 1), (1, -1), (1, 2), (2, 1), (1, -2), (2, -1))
 
 
@@ -153,20 +161,49 @@ class DenseGrid:
         return GridPath(qs, value, length, float(np.min(margin.evaluate(self.model,
                                                                         qs).d_star)))
 
+    def around(self, q: np.ndarray, radius: int) -> tuple[np.ndarray, np.ndarray]:
+        """Feasible grid points within ``radius`` steps of q's grid cell on every axis, and
+        their images (rad) nearest q."""
+        h = (self.model.upper - self.model.lower) / self.n
+        base = np.floor((np.asarray(q) - self.model.lower) / h).astype(np.int64)
+        r = np.arange(-radius, radius + 1)
+        i = (base[0] + r[:, None]) % self.n
+        j = (base[1] + r[None, :]) % self.n
+        k = (i * self.n + j).reshape(-1)
+        k = k[self.feasible[k]]
+        return k, nearest_image(self.model, self.points[k], q)
+
     def margin_optimum(self, start: np.ndarray, goal: np.ndarray, alpha: float = 5.0,
-                       step: float = 0.003) -> GridPath | None:
-        """The least-cost grid path under the margin weight; its cost measured densely
-        along its polyline (samples ``step`` rad apart). None if not connected."""
+                       step: float = 0.003, radius: int = JOIN_RADIUS) -> GridPath | None:
+        """The least-cost grid path under the margin weight, leaving the start and reaching
+        the goal through any feasible grid point within ``radius`` steps (that segment's
+        cost measured densely); the path's cost measured densely along its polyline
+        (samples ``step`` rad apart). None if not connected."""
         from scipy.sparse.csgraph import dijkstra
 
-        s, t = self.nearest(start), self.nearest(goal)
-        if s < 0 or t < 0:
+        from fws_planner.planning.finegrid import with_ends
+
+        obj = Objective("margin", alpha, step=step)
+        ends = []
+        for q, out in ((start, True), (goal, False)):
+            k, img = self.around(q, radius)
+            qq = np.repeat(np.asarray(q, dtype=float)[None], k.size, 0)
+            cost = segment_costs(self.model, *((qq, img) if out else (img, qq)), obj)[0]
+            keep = np.isfinite(cost)
+            ends.append((k[keep], cost[keep]))
+        (ks, cs), (kt, ct) = ends
+        if ks.size == 0 or kt.size == 0:
             return None
-        _, pred = dijkstra(self._matrix(alpha), directed=False, indices=s,
-                           return_predecessors=True)
-        if s != t and pred[t] < 0:
+        n = self.points.shape[0]
+        M = with_ends(self._matrix(alpha), ks, cs, kt, ct)
+        _, pred = dijkstra(M, directed=False, indices=n, return_predecessors=True)
+        if pred[n + 1] < 0:
             return None
-        qs = self._path(pred, s, t, start, goal)
+        out = [n + 1]
+        while out[-1] != n:
+            out.append(int(pred[out[-1]]))
+        nodes = out[::-1][1:-1]
+        qs = unwrap(self.model, np.vstack([start, self.points[nodes], goal]))
         return self._result(qs, path_cost(self.model, qs, "margin", alpha, step))
 
     def maximin(self, start: np.ndarray, goal: np.ndarray) -> float:
@@ -205,3 +242,41 @@ class DenseGrid:
             best = float(levels[lo])
         ends = margin.evaluate(self.model, np.stack([start, goal])).d_star
         return float(min(best, ends.min()))
+
+
+def margin_cost(model: PlanarClimber, qs: np.ndarray, step: float, alpha: float = 5.0
+                ) -> float:
+    """A path's cost (m) under the margin weight, densely measured: the waypoints joined
+    the short way round periodic axes, samples at most ``step`` rad apart."""
+    return path_cost(model, unwrap(model, np.asarray(qs, dtype=float)), "margin", alpha, step)
+
+
+@dataclass(frozen=True)
+class References:
+    """The dense grids a run measures paths against (one per level; shared if equal).
+
+    Attributes
+    ----------
+    optimum : DenseGrid
+        For the margin optimum (``cfg.optimum_level``).
+    maximin : DenseGrid
+        For the maximin (``cfg.maximin_level``).
+    """
+
+    optimum: DenseGrid
+    maximin: DenseGrid
+
+    @classmethod
+    def build(cls, model: PlanarClimber, cfg: BenchConfig) -> References:
+        """Both grids of ``cfg`` for ``model``."""
+        opt = DenseGrid(model, cfg.optimum_level)
+        same = cfg.maximin_level == cfg.optimum_level
+        return cls(opt, opt if same else DenseGrid(model, cfg.maximin_level))
+
+    def annotate(self, pair: Any, rows: list[PairResult]) -> list[PairResult]:
+        """``rows`` of one pair with its reference margin cost and maximin filled in."""
+        opt = self.optimum.margin_optimum(pair.start, pair.goal)
+        best = self.maximin.maximin(pair.start, pair.goal)
+        return [replace(r, reference_margin_cost=None if opt is None else opt.value,
+                        reference_maximin=best if np.isfinite(best) else None)
+                for r in rows]

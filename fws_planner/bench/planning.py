@@ -1,7 +1,8 @@
-"""Benchmark 3, planning: the FW planner (distance and margin weights, cached FW and from a
-cold start) against OMPL's RRTConnect on random start/goal pairs, some of them with no
-feasible connection in the reference grid; every returned path is re-checked by
-:func:`fws_planner.bench.pathcheck.measure_path`.
+"""Benchmark 3, planning: the FW planner (distance, margin and bottleneck weights, cached FW
+and from a cold start) against OMPL's RRTConnect on random start/goal pairs, some of them
+with no feasible connection in the reference grid; every returned path is re-checked by
+:func:`fws_planner.bench.pathcheck.measure_path` and measured under the margin weight
+against the dense grid's optimum and maximin (:mod:`fws_planner.bench.optimum`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 
 from fws_planner.bench.config import BenchConfig, model_of
 from fws_planner.bench.ompl_baseline import ompl_available, ompl_rrtconnect
+from fws_planner.bench.optimum import References, margin_cost
 from fws_planner.bench.pathcheck import measure_path
 from fws_planner.bench.reference import (
     Reference,
@@ -33,7 +35,7 @@ if TYPE_CHECKING:
     from fws_planner.core.climber import PlanarClimber
 
 #: The FW planner's weights, in the order they run.
-FW_WEIGHTS = ("distance", "margin")
+FW_WEIGHTS = ("distance", "margin", "bottleneck")
 #: Returned paths are re-checked this many times per finest cell side.
 CHECKS_PER_SIDE = 8
 
@@ -102,9 +104,11 @@ def choose_pairs(model: PlanarClimber, ref: Reference, count: int, disconnected:
     return [pairs[i] for i in order]
 
 
-def bench_planning(cfg: BenchConfig, progress: Callable[[str], None] | None = None
+def bench_planning(cfg: BenchConfig, progress: Callable[[str], None] | None = None,
+                   refs: References | None = None
                    ) -> tuple[list[PairResult], list[PlanSummary], dict[str, Any]]:
-    """FW planner (distance, margin) against OMPL RRTConnect on ``cfg.pairs`` pairs.
+    """FW planner (distance, margin, bottleneck) against OMPL RRTConnect on ``cfg.pairs``
+    pairs.
 
     Parameters
     ----------
@@ -112,6 +116,8 @@ def bench_planning(cfg: BenchConfig, progress: Callable[[str], None] | None = No
         Table, depth, pairs, OMPL time limit, seed.
     progress : callable, optional
         Called with a short text before each pair.
+    refs : References, optional
+        The dense grids of the path-quality references (built if not given).
 
     Returns
     -------
@@ -150,11 +156,15 @@ def bench_planning(cfg: BenchConfig, progress: Callable[[str], None] | None = No
     info["pair_list"] = [
         {"start": p.start.tolist(), "goal": p.goal.tolist(), "kind": p.kind,
          "reference_connected": p.reference_connected} for p in pairs]
+    refs = refs if refs is not None else References.build(model, cfg)
+    info["reference_levels"] = {"margin_optimum": cfg.optimum_level,
+                                "maximin": cfg.maximin_level}
     results: list[PairResult] = []
     for k, pr in enumerate(pairs):
         if progress:
             progress(f"planning pair {k + 1}/{len(pairs)}")
-        results.extend(_pair_results(k, pr, fw, cfg, side, info["ompl"]))
+        rows = _pair_results(k, pr, fw, cfg, side, info["ompl"])
+        results.extend(refs.annotate(pr, rows) if pr.reference_connected else rows)
     methods = [f"fw_{w}" for w in FW_WEIGHTS] + (["ompl_rrtconnect"] if info["ompl"] else [])
     summaries = [plan_summary(m, [r for r in results if r.method == m]) for m in methods]
     return results, summaries, info
@@ -176,14 +186,18 @@ def _pair_results(k: int, pr: Pair, fw, cfg: BenchConfig, side: float,
     model = fw.model
     end_d = float(np.min(margin.evaluate(model, np.stack([pr.start, pr.goal])).d_star))
 
+    step = side / CHECKS_PER_SIDE
+
     def row(method: str, outcome: str, sec: float, qs: np.ndarray | None,
-            cold: float | None = None, claimed: float | None = None) -> PairResult:
-        chk = measure_path(model, qs, side / CHECKS_PER_SIDE) if qs is not None else None
+            cold: float | None = None, claimed: float | None = None,
+            certified: bool | None = None) -> PairResult:
+        chk = measure_path(model, qs, step) if qs is not None else None
+        cost = margin_cost(model, qs, step) if qs is not None else None
         return PairResult(
             k, method, pr.reference_connected, qs is not None, outcome, sec, cold,
             chk.length_body if chk else None, chk.min_d_star if chk else None,
             chk.infeasible_samples if chk else None, claimed,
-            0 if qs is None else int(qs.shape[0]), end_d)
+            0 if qs is None else int(qs.shape[0]), end_d, cost, certified)
 
     rows = []
     for weight in FW_WEIGHTS:
@@ -192,7 +206,8 @@ def _pair_results(k: int, pr: Pair, fw, cfg: BenchConfig, side: float,
         sec = time.perf_counter() - t0
         cold = _cold_plan_seconds(model, fw.depth, pr, weight) if weight == "distance" else None
         rows.append(row(f"fw_{weight}", outcome, sec, None if path is None else path.qs, cold,
-                        None if path is None else float(path.min_d_star)))
+                        None if path is None else float(path.min_d_star),
+                        None if path is None else bool(path.certified)))
     if with_ompl:
         ok, status, sec, qs = ompl_rrtconnect(model, pr.start, pr.goal, side, cfg.time_limit,
                                               cfg.seed)

@@ -14,7 +14,7 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -124,12 +124,30 @@ class Accuracy:
         Cells labelled feasible containing an infeasible reference point.
     uniform_mixed_area : float
         Area (rad^2) of mixed cells whose reference points all carry one label.
+    coverage : float or None
+        Tree only: feasible reference points in feasible leaves / feasible reference
+        points, the share of the true feasible area the labels prove.
+    coverage_bound : float or None
+        Tree only: the coverage a perfect test would reach on the same leaves (mixed
+        leaves feasible at every point of a dense per-leaf check counted as feasible).
+    decidable_mixed_area : float or None
+        Tree only: area (rad^2) of mixed leaves that one label fits at every point of a
+        dense per-leaf check (:data:`DENSE_CHECK` points per axis, faces and corners
+        included): what a sound test could still decide. ``uniform_mixed_area`` uses the
+        reference grid's points only, and counts leaves whose infeasible corner it misses.
     """
 
     misclassified_area: float
     unresolved_area: float
     false_feasible_cells: int
     uniform_mixed_area: float
+    coverage: float | None = None
+    coverage_bound: float | None = None
+    decidable_mixed_area: float | None = None
+
+
+#: Points per axis of the dense per-leaf check of mixed leaves (faces and corners included).
+DENSE_CHECK = 17
 
 
 def _accuracy(cell_of_point: np.ndarray, label_of_cell: np.ndarray, ref: Reference) -> Accuracy:
@@ -146,11 +164,42 @@ def _accuracy(cell_of_point: np.ndarray, label_of_cell: np.ndarray, ref: Referen
                     float(n_all[uniform].sum()) * ref.point_area)
 
 
+def dense_uniform(fw: ForceWorkspace, rows: np.ndarray,
+                  per_axis: int = DENSE_CHECK) -> tuple[np.ndarray, np.ndarray]:
+    """Which leaves ``rows`` are feasible / infeasible at every point of a dense check: a
+    grid of ``per_axis`` points per axis over each closed box. Two (len(rows),) bools."""
+    u = np.linspace(0.0, 1.0, per_axis)
+    frac = np.stack(np.meshgrid(*[u] * fw.model.dim, indexing="ij"), axis=-1)
+    frac = frac.reshape(-1, fw.model.dim)
+    all_f = np.zeros(rows.size, dtype=bool)
+    all_i = np.zeros(rows.size, dtype=bool)
+    lo, hi = fw.lo[rows], fw.hi[rows]
+    batch = max(1, CHUNK // frac.shape[0])
+    for s in range(0, rows.size, batch):
+        q = lo[s:s + batch, None, :] + frac[None] * (hi - lo)[s:s + batch, None, :]
+        f = margin.feasible(fw.model, q)
+        all_f[s:s + batch] = f.all(axis=1)
+        all_i[s:s + batch] = ~f.any(axis=1)
+    return all_f, all_i
+
+
 def tree_accuracy(fw: ForceWorkspace, ref: Reference) -> Accuracy:
-    """Accuracy of an FW's leaf labels against the reference."""
+    """Accuracy of an FW's leaf labels against the reference, with its coverage of the true
+    feasible area and the mixed area a sound test could still decide."""
     leaf = np.concatenate([fw.locate(ref.points[s:s + CHUNK])
                            for s in range(0, ref.points.shape[0], CHUNK)])
-    return _accuracy(leaf, fw.label, ref)
+    acc = _accuracy(leaf, fw.label, ref)
+    total = int(ref.feasible.sum())
+    proven = int((ref.feasible & (fw.label[leaf] == FEASIBLE)).sum())
+    mixed = np.nonzero(fw.label == MIXED)[0]
+    all_f, all_i = dense_uniform(fw, mixed)
+    vol = np.prod(fw.side(fw.level[mixed]), axis=-1)
+    in_f = np.zeros(fw.n_leaves, dtype=bool)
+    in_f[mixed[all_f]] = True
+    more = int((ref.feasible & in_f[leaf]).sum())
+    return replace(acc, coverage=proven / total if total else None,
+                   coverage_bound=(proven + more) / total if total else None,
+                   decidable_mixed_area=float(vol[all_f | all_i].sum()))
 
 
 def grid_accuracy(model: PlanarClimber, per_axis: int, feasible: np.ndarray,

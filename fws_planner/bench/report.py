@@ -19,7 +19,8 @@ def _build_section(rep: BenchReport) -> list[str]:
             else None
         rows.append([r.table, r.depth, r.method, r.seconds, r.cpu_seconds, r.repeats, ratio,
                      cpu_ratio, r.d_star_evaluations, r.cells, r.misclassified_area,
-                     r.unresolved_area, r.uniform_mixed_area, r.false_feasible_cells,
+                     r.unresolved_area, r.uniform_mixed_area, r.decidable_mixed_area,
+                     r.coverage, r.coverage_bound, r.false_feasible_cells,
                      r.extrapolated_from, r.label_disagreements])
     return [
         "\n1. FW build: wall time (median of repeats); accuracy against a reference grid "
@@ -28,12 +29,14 @@ def _build_section(rep: BenchReport) -> list[str]:
         format_table(
             ["table", "depth", "method", "wall s", "cpu s", "reps", "x default (wall)",
              "x default (cpu)", "d* evals", "cells", "misclassified", "unresolved",
-             "decidable mixed", "false-feasible cells", "extrapolated from N points",
-             "LP/vec disagree"], rows),
+             "decidable mixed", "decidable (dense)", "coverage", "coverage bound",
+             "false-feasible cells", "extrapolated from N points", "LP/vec disagree"], rows),
         "   grid_lp: one scipy HiGHS LP per reachable grid point (reach and joint "
         "ranges checked per point first); grid cells are labelled by their centre.\n"
-        "   decidable mixed: area of mixed leaves whose reference points all agree "
-        "(a tighter cell test could have labelled them).",
+        "   decidable mixed: area of mixed leaves whose reference points all agree; "
+        "(dense): whose 17x17 points (faces, corners) all agree: what a sound test could "
+        "still decide.\n   coverage: share of the true feasible area in feasible leaves; "
+        "bound: what a perfect test would reach on the same leaves.",
     ]
 
 
@@ -67,6 +70,63 @@ def _planning_section(rep: BenchReport) -> list[str]:
               s.median_seconds_success, s.median_seconds_cold, s.median_length_body,
               s.median_min_d_star, s.paths_with_infeasible_samples,
               outcome_counts(s.disconnected) or "-"] for s in rep.plan_summary]),
+        "   per pair (reference-connected, solved): margin cost / the dense grid's least "
+        "cost, min d* / the dense grid's maximin",
+        format_table(
+            ["pair", "fw_margin cost ratio", "fw_bottleneck min d* / maximin",
+             "fw_bottleneck min d* (N)", "ompl min d* (N)", "certified (fw)"],
+            _pair_quality(rep)),
+    ]
+
+
+def _pair_quality(rep: BenchReport) -> list[list]:
+    by = {(r.pair, r.method): r for r in rep.pairs}
+    out = []
+    for k in sorted({r.pair for r in rep.pairs}):
+        m, b, o = by.get((k, "fw_margin")), by.get((k, "fw_bottleneck")), by.get(
+            (k, "ompl_rrtconnect"))
+        if m is None or not m.reference_connected:
+            continue
+        ratio = (m.margin_cost / m.reference_margin_cost if m.success and m.margin_cost
+                 and m.reference_margin_cost else None)
+        wide = (b.min_d_star / b.reference_maximin if b is not None and b.success
+                and b.reference_maximin else None)
+        cert = all(bool(r.certified) for r in rep.pairs
+                   if r.pair == k and r.method.startswith("fw_") and r.success)
+        out.append([k, ratio, wide, b.min_d_star if b is not None else None,
+                    o.min_d_star if o is not None and o.success else None, cert])
+    return out
+
+
+def _paths_section(rep: BenchReport) -> list[str]:
+    if not rep.paths:
+        return []
+    pi = rep.paths_info or {}
+    return [
+        f"\n5. Table 2 A {tuple(pi.get('a_body', ()))} -> B {tuple(pi.get('b_body', ()))} "
+        f"(the paper: {pi.get('paper', {}).get('distance_length_m')} m shortest, about "
+        f"{pi.get('paper', {}).get('margin_length_m')} m margin); dense grid 2^"
+        f"{pi.get('reference_level')}: least margin cost {pi.get('reference_margin_cost', 0):.1f}"
+        f" m, {pi.get('reference_length_body', 0):.3f} m, min d*/W "
+        f"{pi.get('reference_min_d_star_over_w', 0):.3f}; maximin d*/W "
+        f"{pi.get('reference_maximin_over_w', 0):.3f}",
+        format_table(["depth", "weight", "length (m)", "min d*/W", "margin cost (m)",
+                      "x grid optimum", "certified", "plan s (cached)"],
+                     [[r.depth, r.weight, r.length_body, r.min_d_star_over_w, r.margin_cost,
+                       r.cost_ratio, r.certified, r.seconds] for r in rep.paths]),
+    ]
+
+
+def _brackets_section(rep: BenchReport) -> list[str]:
+    if not rep.brackets:
+        return []
+    return [
+        "\n6. Design areas with bounds (body space, elbow down, raster L/150): proven "
+        "feasible, unresolved, truth on the same raster",
+        format_table(["table", "depth", "feasible cm^2", "unresolved cm^2",
+                      "unresolved / feasible", "truth cm^2", "truth in bracket"],
+                     [[b.table, b.depth, b.feasible_area * 1e4, b.unresolved_area * 1e4,
+                       b.bracket_ratio, b.true_area * 1e4, b.inside] for b in rep.brackets]),
     ]
 
 
@@ -104,6 +164,8 @@ def format_report(rep: BenchReport) -> str:
     parts += _throughput_section(rep)
     parts += _planning_section(rep)
     parts += _memory_section(rep)
+    parts += _paths_section(rep)
+    parts += _brackets_section(rep)
     parts.append("\nTargets")
     parts.append(format_table(["target", "wanted", "measured", "met"],
                               [[t.name, t.target, t.measured, t.met] for t in rep.targets]))

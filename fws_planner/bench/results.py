@@ -57,6 +57,14 @@ class BuildRow:
         Grid points actually solved when the time was extrapolated, else None.
     label_disagreements : int or None
         LP grid only: solved points whose label differs from the vectorised grid's.
+    coverage : float or None
+        Tree methods: share of the true feasible area (feasible reference points) that
+        lies in leaves labelled feasible.
+    coverage_bound : float or None
+        Tree methods: the coverage a perfect cell test would reach on the same leaves.
+    decidable_mixed_area : float or None
+        Tree methods: area (rad^2) of mixed leaves that one label fits at every point of
+        a dense per-leaf check (17 x 17, faces and corners included).
     """
 
     table: str
@@ -73,6 +81,9 @@ class BuildRow:
     uniform_mixed_area: float | None = None
     extrapolated_from: int | None = None
     label_disagreements: int | None = None
+    coverage: float | None = None
+    coverage_bound: float | None = None
+    decidable_mixed_area: float | None = None
 
 
 @dataclass(frozen=True)
@@ -137,6 +148,18 @@ class PairResult:
         Number of waypoints returned.
     endpoint_d_star : float
         min(d*(start), d*(goal)) (N): no path can have a larger minimum.
+    margin_cost : float or None
+        The path's cost under the margin weight (alpha = 5), measured densely along it
+        (:func:`fws_planner.planning.objective.path_cost`; m).
+    certified : bool or None
+        FW only: every segment certified by the feasible cells (attach segments of an
+        endpoint in a mixed leaf: densely sampled).
+    reference_margin_cost : float or None
+        The least margin cost of the pair on the dense grid of
+        :mod:`fws_planner.bench.optimum` (m), measured the same way; None if not
+        connected there.
+    reference_maximin : float or None
+        The largest smallest d* (N) of a path of the pair on that grid.
     """
 
     pair: int
@@ -152,6 +175,75 @@ class PairResult:
     claimed_min_d_star: float | None
     waypoints: int
     endpoint_d_star: float
+    margin_cost: float | None = None
+    certified: bool | None = None
+    reference_margin_cost: float | None = None
+    reference_maximin: float | None = None
+
+
+@dataclass(frozen=True)
+class PathRow:
+    """One weight on the Table 2 pair A -> B at one depth.
+
+    Attributes
+    ----------
+    depth : int
+        FW depth.
+    weight : str
+        ``distance``, ``margin`` or ``bottleneck``.
+    length_body : float
+        Body travel (m).
+    min_d_star_over_w : float
+        Smallest d*/W along the path, densely checked (-).
+    margin_cost : float
+        Cost under the margin weight, densely measured (m).
+    cost_ratio : float or None
+        ``margin_cost`` / the dense grid's least margin cost (margin weight only).
+    certified : bool
+        Every segment certified by the feasible cells.
+    seconds : float
+        Planning time with the FW cached (s).
+    """
+
+    depth: int
+    weight: str
+    length_body: float
+    min_d_star_over_w: float
+    margin_cost: float
+    cost_ratio: float | None
+    certified: bool
+    seconds: float
+
+
+@dataclass(frozen=True)
+class BracketRow:
+    """A design measure with its bracket: one FW in body space.
+
+    Attributes
+    ----------
+    table, depth : str, int
+        Parameter set and depth.
+    feasible_area : float
+        Proven feasible area (m^2) of the body-space raster (``fws sweep``'s).
+    unresolved_area : float
+        Area (m^2) of raster cells in mixed leaves: the truth lies in
+        [feasible_area, feasible_area + unresolved_area].
+    bracket_ratio : float
+        unresolved_area / feasible_area (-).
+    true_area : float
+        Area (m^2) of the raster cells whose centre is feasible pointwise (the dense
+        truth on the same raster).
+    inside : bool
+        ``true_area`` lies in the bracket.
+    """
+
+    table: str
+    depth: int
+    feasible_area: float
+    unresolved_area: float
+    bracket_ratio: float
+    true_area: float
+    inside: bool
 
 
 @dataclass(frozen=True)
@@ -232,7 +324,7 @@ class MemoryRow:
 
 @dataclass(frozen=True)
 class Target:
-    """A target of issue 6 beside what this run measured.
+    """A target (issues 6 and 12) beside what this run measured.
 
     Attributes
     ----------
@@ -267,6 +359,9 @@ class BenchReport:
     targets: tuple[Target, ...]
     summary: dict[str, Any]
     seconds: float
+    paths: tuple[PathRow, ...] = ()
+    paths_info: dict[str, Any] | None = None
+    brackets: tuple[BracketRow, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """The ``--json`` document: full tables plus ``summary``."""
@@ -281,6 +376,8 @@ class BenchReport:
                 "pairs": [asdict(r) for r in self.pairs],
             },
             "memory": [asdict(r) for r in self.memory],
+            "paths": {**(self.paths_info or {}), "rows": [asdict(r) for r in self.paths]},
+            "brackets": [asdict(r) for r in self.brackets],
             "targets": [asdict(t) for t in self.targets],
             "summary": self.summary,
             "seconds": self.seconds,

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import time
 
+from fws_planner.bench.brackets import bench_brackets
 from fws_planner.bench.build import bench_build
-from fws_planner.bench.config import BenchConfig
+from fws_planner.bench.config import BenchConfig, model_of
 from fws_planner.bench.machine import load_average, machine_info
 from fws_planner.bench.memory import bench_memory
+from fws_planner.bench.optimum import References
+from fws_planner.bench.paths import bench_paths
 from fws_planner.bench.planning import bench_planning
 from fws_planner.bench.results import BenchReport, BuildRow, MemoryRow
 from fws_planner.bench.summary import summarise, targets
@@ -43,7 +46,7 @@ def run_benchmarks(cfg: BenchConfig, progress: bool = False) -> BenchReport:
     t_start = time.perf_counter()
     machine = machine_info()
     mem_tables = tuple(dict.fromkeys(cfg.tables + (cfg.plan_table,))) if cfg.memory else ()
-    steps = len(cfg.tables) * len(cfg.depths) + 2 + len(mem_tables)
+    steps = len(cfg.tables) * len(cfg.depths) + 5 + len(mem_tables)
     bar = progress_bar(steps, enabled=progress, unit="step")
 
     def step(text: str) -> None:
@@ -64,8 +67,17 @@ def run_benchmarks(cfg: BenchConfig, progress: bool = False) -> BenchReport:
     step("per-configuration d*")
     throughput = bench_throughput(cfg)
     done()
+    step("dense reference grids")
+    refs = References.build(model_of(cfg.plan_table), cfg)
+    done()
     step("planning")
-    pairs, plan_summary, plan_info = bench_planning(cfg, progress=step)
+    pairs, plan_summary, plan_info = bench_planning(cfg, progress=step, refs=refs)
+    done()
+    step("A -> B")
+    paths, paths_info = bench_paths(cfg, refs.optimum if cfg.plan_table == "table2" else None)
+    done()
+    step("design brackets")
+    brackets = bench_brackets(cfg)
     done()
     memory: list[MemoryRow] = []
     for t in mem_tables:
@@ -74,9 +86,10 @@ def run_benchmarks(cfg: BenchConfig, progress: bool = False) -> BenchReport:
         done()
     if bar is not None:
         bar.close()
-    summary = summarise(cfg, build, plan_summary, memory)
+    summary = summarise(cfg, build, plan_summary, memory, pairs, paths, brackets)
     machine["loadavg_end"] = load_average()
     return BenchReport(cfg, machine, tuple(build), tuple(throughput), tuple(pairs),
                        tuple(plan_summary), plan_info, tuple(memory),
-                       tuple(targets(cfg, summary, pairs)), summary,
-                       time.perf_counter() - t_start)
+                       tuple(targets(cfg, summary, pairs, build)), summary,
+                       time.perf_counter() - t_start, tuple(paths), paths_info,
+                       tuple(brackets))

@@ -22,7 +22,9 @@ Measures (all in body space, one branch of the left limb)
 :func:`fws_planner.core.bodyspace.body_map` (left elbow ``down`` by default) and reports
 
 * ``feasible_area`` (m^2): raster cells whose leaf is feasible (a sound lower bound on the
-  true feasible area at this depth: mixed leaves are counted in ``unresolved_area``);
+  true feasible area at this depth: mixed leaves are counted in ``unresolved_area``, and
+  ``feasible_area_bounds`` = [feasible_area, feasible_area + unresolved_area] brackets the
+  truth on the raster; ``feasible_fraction_bounds`` the same over the lens);
 * ``reachable_area`` (m^2): the lens both limbs can reach, |X - C_L| and |X - C_R| in
   [|a - b|, a + b], evaluated exactly at the raster cell centres;
 * ``feasible_fraction`` = feasible_area / reachable_area;
@@ -199,7 +201,23 @@ class DesignMeasures:
     resolution: float
     elbow: str
 
+    @property
+    def feasible_area_bounds(self) -> tuple[float, float]:
+        """The bracket of the true feasible area (m^2): every feasible raster cell is proven,
+        and the cells of mixed leaves are all that could still be feasible."""
+        return self.feasible_area, self.feasible_area + self.unresolved_area
+
+    @property
+    def feasible_fraction_bounds(self) -> tuple[float, float]:
+        """:attr:`feasible_area_bounds` as fractions of the reachable lens (-)."""
+        if self.reachable_area <= 0:
+            return 0.0, 0.0
+        lo, hi = self.feasible_area_bounds
+        return lo / self.reachable_area, hi / self.reachable_area
+
     def to_dict(self) -> dict[str, Any]:
+        """JSON form: every attribute, plus ``feasible_area_bounds`` and
+        ``feasible_fraction_bounds`` ([lower, upper])."""
         return {
             "feasible_area": self.feasible_area,
             "feasible_fraction": self.feasible_fraction,
@@ -211,6 +229,8 @@ class DesignMeasures:
             "small_components": self.small_components,
             "resolution": self.resolution,
             "elbow": self.elbow,
+            "feasible_area_bounds": list(self.feasible_area_bounds),
+            "feasible_fraction_bounds": list(self.feasible_fraction_bounds),
         }
 
 

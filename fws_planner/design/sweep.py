@@ -230,7 +230,10 @@ def evaluate_point(task: Mapping[str, Any]) -> dict[str, Any]:
     >>> spec = SweepSpec(ClimberParams.from_name("table1"), parse_vary(["i_nd=0.5"]), depth=4)
     >>> pt = evaluate_point(spec.task({"i_nd": 0.5}))
     >>> sorted(pt)[:4]
-    ['components', 'elbow', 'feasible_area', 'feasible_fraction']
+    ['components', 'elbow', 'feasible_area', 'feasible_area_bounds']
+    >>> lo, hi = pt["feasible_area_bounds"]
+    >>> lo == pt["feasible_area"] and hi == lo + pt["unresolved_area"]
+    True
     """
     t0 = time.perf_counter()
     base = ClimberParams.from_mapping(task["params"])

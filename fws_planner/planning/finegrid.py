@@ -185,8 +185,9 @@ class FineGrid:
             self._matrices[key] = mat
         return mat
 
-    def near(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Grid points around q (rad): those of the 3^n grid cells about q's, nearest first.
+    def near(self, q: np.ndarray, radius: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """Grid points around q (rad): those of the (2 radius + 1)^n grid cells about q's,
+        nearest first.
 
         Returns (nodes, images): the point indices and their images (rad) nearest q on the
         periodic axes.
@@ -194,7 +195,8 @@ class FineGrid:
         q = np.asarray(q, dtype=float)
         size = 1 << self.level
         base = np.floor((q - self.lower) / self.step).astype(np.int64)
-        offs = np.array(list(itertools.product((-1, 0, 1), repeat=q.size)), dtype=np.int64)
+        span = range(-radius, radius + 1)
+        offs = np.array(list(itertools.product(span, repeat=q.size)), dtype=np.int64)
         g = base + offs
         ok = np.all(self.periodic | ((g >= 0) & (g < size)), axis=1)
         g = np.where(self.periodic, g % size, g)[ok]
@@ -237,6 +239,24 @@ class FineGrid:
                                           shape=(self.size, self.size))
             self._tree = minimum_spanning_tree(mat).tocsr()
         return self._tree
+
+
+def with_ends(mat: scipy.sparse.csr_matrix, starts: np.ndarray, w_start: np.ndarray,
+              ends: np.ndarray, w_end: np.ndarray) -> scipy.sparse.csr_matrix:
+    """``mat`` (N x N) with two more nodes: N joined to ``starts`` and N + 1 to ``ends`` by
+    edges of weights ``w_start`` and ``w_end`` (a Dijkstra from N to N + 1 then chooses how
+    to leave the start and reach the goal by their cost too)."""
+    import scipy.sparse
+
+    n = mat.shape[0]
+    coo = mat.tocoo()
+    w = np.maximum(np.concatenate([w_start, w_end]), 1e-15)
+    virt = np.concatenate([np.full(starts.size, n), np.full(ends.size, n + 1)])
+    real = np.concatenate([starts, ends])
+    rows = np.concatenate([coo.row, virt, real])
+    cols = np.concatenate([coo.col, real, virt])
+    return scipy.sparse.csr_matrix((np.concatenate([coo.data, w, w]), (rows, cols)),
+                                   shape=(n + 2, n + 2))
 
 
 def fine_grid(fw: ForceWorkspace) -> FineGrid:

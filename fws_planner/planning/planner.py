@@ -63,7 +63,7 @@ from fws_planner.planning import graph as fwgraph
 from fws_planner.planning.cells import PlannerCells, planner_cells
 from fws_planner.planning.certify import certify
 from fws_planner.planning.finegrid import GRID_LEVEL
-from fws_planner.planning.objective import Objective, path_cost
+from fws_planner.planning.objective import Objective, path_cost, segment_costs
 from fws_planner.planning.refine import refine_path, resample, sample_segments, unwrap
 from fws_planner.planning.route import (
     cell_path,
@@ -284,11 +284,16 @@ def _refusal(fw, q: np.ndarray, what: str) -> PlanningError:
 
 # --------------------------------------------------------------------------- attaching
 def attach(fw: ForceWorkspace, cells: PlannerCells, q: np.ndarray, comp: np.ndarray,
-           allowed: int | None = None) -> tuple[int, np.ndarray] | None:
+           allowed: int | None = None,
+           obj: Objective | None = None) -> tuple[int, np.ndarray] | None:
     """A feasible leaf that q connects to, and the polyline from q into it.
 
     Returns (leaf, points) where points (rad) run from q to a point inside the leaf (just [q] if
-    q lies in a feasible leaf), or None. ``allowed`` restricts to one graph component.
+    q lies in a feasible leaf), or None. ``allowed`` restricts to one graph component. The
+    candidates are the 8 nearest feasible leaves (a point of their inner half, and their
+    centre); the first whose straight segment is feasible at dense samples is taken, or,
+    with a margin objective ``obj``, the cheapest of those (near a start of small d* the
+    way out dominates the path's cost).
     """
     leaf = int(cells.leaf(fw, q[None])[0])
     if cells.feasible[leaf] and (allowed is None or comp[leaf] == allowed):
@@ -306,13 +311,23 @@ def attach(fw: ForceWorkspace, cells: PlannerCells, q: np.ndarray, comp: np.ndar
     gap = np.linalg.norm(target - img, axis=-1)
     order = np.argsort(gap)[:8]
     order = order[gap[order] <= 8 * float(np.max(cells.finest))]
+    best: tuple[float, int, np.ndarray] | None = None
+    cheapest = obj is not None and obj.weight == "margin"
     for k in order:
-        tgt = nearest_image(fw.model, target[k], q)
-        pts, _, _ = sample_segments(q[None], tgt[None], cells.step / 2)
-        outside = ~cells.feasible[cells.leaf(fw, pts)]
-        if not outside.any() or np.all(pointwise_margin(fw.model, pts[outside]) > 0):
-            return int(feas[k]), np.vstack([q[None], tgt[None]])
-    return None
+        for point in ((target[k], centre[k]) if cheapest else (target[k],)):
+            tgt = nearest_image(fw.model, point, q)
+            pts, _, _ = sample_segments(q[None], tgt[None], cells.step / 2)
+            outside = ~cells.feasible[cells.leaf(fw, pts)]
+            if outside.any() and not np.all(pointwise_margin(fw.model, pts[outside]) > 0):
+                continue
+            if not cheapest:
+                return int(feas[k]), np.vstack([q[None], tgt[None]])
+            cost = float(segment_costs(fw.model, q[None], tgt[None], obj)[0][0])
+            if best is None or cost < best[0]:
+                best = (cost, int(feas[k]), tgt)
+    if best is None:
+        return None
+    return best[1], np.vstack([q[None], best[2][None]])
 
 
 def _nearest_goal(fw, cells: PlannerCells, goal: np.ndarray, comp: np.ndarray, component: int,
@@ -415,12 +430,13 @@ def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
     comp = fwgraph.components(fw)
     cells = planner_cells(fw)
 
-    s_att = attach(fw, cells, start, comp)
+    link = Objective(weight, alpha, step=cells.step / 2)
+    s_att = attach(fw, cells, start, comp, obj=link)
     if s_att is None:
         raise _refusal(fw, start, "start")
     s_leaf, s_pts = s_att
     component = int(comp[s_leaf])
-    g_att = attach(fw, cells, goal, comp, allowed=component)
+    g_att = attach(fw, cells, goal, comp, allowed=component, obj=link)
     adjusted = False
     offset = 0.0
     if g_att is None:
@@ -435,7 +451,7 @@ def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
                                     f"{tolerance:g} m", err.reason)
             goal, offset = near
             adjusted = True
-            g_att = attach(fw, cells, goal, comp, allowed=component)
+            g_att = attach(fw, cells, goal, comp, allowed=component, obj=link)
         if g_att is None:
             raise err
     g_leaf, g_pts = g_att

@@ -26,7 +26,7 @@ from fws_planner.exceptions import PlanningError
 from fws_planner.planning import graph as fwgraph
 from fws_planner.planning.cells import planner_cells
 from fws_planner.planning.certify import certify
-from fws_planner.planning.finegrid import fine_grid
+from fws_planner.planning.finegrid import fine_grid, with_ends
 from fws_planner.planning.objective import Objective, segment_costs
 
 if TYPE_CHECKING:
@@ -34,6 +34,9 @@ if TYPE_CHECKING:
 
 #: A bottleneck path may keep this fraction less than the widest one, to be shorter.
 BOTTLENECK_SLACK = 0.01
+#: A margin route may leave its start (reach its goal) through any grid node this many
+#: grid steps away on every axis.
+JOIN_RADIUS = 3
 
 
 def no_connection(fw: ForceWorkspace) -> PlanningError:
@@ -123,24 +126,64 @@ def grid_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, weight: 
     from scipy.sparse.csgraph import dijkstra
 
     grid = fine_grid(fw)
+    if weight == "margin":
+        return _margin_route(fw, start, goal, alpha, step)
     s, s_img = _join(fw, start)
     t, t_img = _join(fw, goal)
-    floor, widest = -np.inf, np.nan
-    if weight == "bottleneck":
-        widest = grid.widest(s, t)
-        if not np.isfinite(widest):
-            raise no_connection(fw)
-        links = segment_costs(fw.model, np.stack([start, t_img]), np.stack([s_img, goal]),
-                              Objective("bottleneck", step=step))[1]
-        floor = (1.0 - BOTTLENECK_SLACK) * min(widest, end_floor, float(links.min()))
-        allowed = grid.d_star >= floor
-        allowed[[s, t]] = True
-        M = grid.matrix("distance", allowed=allowed)
-    else:
-        M = grid.matrix(weight, alpha)
-    _, pred = dijkstra(M, directed=False, indices=s, return_predecessors=True)
+    widest = grid.widest(s, t)
+    if not np.isfinite(widest):
+        raise no_connection(fw)
+    links = segment_costs(fw.model, np.stack([start, t_img]), np.stack([s_img, goal]),
+                          Objective("bottleneck", step=step))[1]
+    floor = (1.0 - BOTTLENECK_SLACK) * min(widest, end_floor, float(links.min()))
+    allowed = grid.d_star >= floor
+    allowed[[s, t]] = True
+    _, pred = dijkstra(grid.matrix("distance", allowed=allowed), directed=False, indices=s,
+                       return_predecessors=True)
     if s != t and pred[t] < 0:
         raise no_connection(fw)
     nodes = grid.path(pred, s, t)
     # grid points are wrapped into the box: the caller unwraps the route
     return GridRoute(np.vstack([start, grid.points[nodes], goal]), floor, widest, len(nodes))
+
+
+def _links(fw: ForceWorkspace, q: np.ndarray, obj: Objective,
+           towards: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Grid nodes within :data:`JOIN_RADIUS` grid steps of q joined to it by a certified
+    segment, and the cost of each segment (q to the node, or the node to q)."""
+    grid = fine_grid(fw)
+    nodes, images = grid.near(q, radius=JOIN_RADIUS)
+    if nodes.size == 0:
+        return nodes, np.zeros(0)
+    a, b = (images, np.repeat(q[None], nodes.size, 0))[:: 1 if towards else -1]
+    ok = certify(fw, a, b, exact=False)
+    cost = np.full(nodes.size, np.inf)
+    if ok.any():
+        cost[ok] = segment_costs(fw.model, a[ok], b[ok], obj)[0]
+    keep = np.isfinite(cost)
+    return nodes[keep], cost[keep]
+
+
+def _margin_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, alpha: float,
+                  step: float) -> GridRoute:
+    """The least margin cost route, leaving the start and reaching the goal through any
+    grid node within :data:`JOIN_RADIUS` steps (the cost near an endpoint of small d*
+    dominates the whole path's)."""
+    from scipy.sparse.csgraph import dijkstra
+
+    grid = fine_grid(fw)
+    obj = Objective("margin", alpha, step=step)
+    s_nodes, s_cost = _links(fw, start, obj, towards=False)
+    t_nodes, t_cost = _links(fw, goal, obj, towards=True)
+    if s_nodes.size == 0 or t_nodes.size == 0:
+        s, _ = _join(fw, start)
+        t, _ = _join(fw, goal)
+        s_nodes, s_cost, t_nodes, t_cost = np.array([s]), np.ones(1), np.array([t]), np.ones(1)
+    M = with_ends(grid.matrix("margin", alpha), s_nodes, s_cost, t_nodes, t_cost)
+    n = grid.size
+    _, pred = dijkstra(M, directed=False, indices=n, return_predecessors=True)
+    if pred[n + 1] < 0:
+        raise no_connection(fw)
+    nodes = grid.path(pred, n, n + 1)[1:-1]
+    return GridRoute(np.vstack([start, grid.points[nodes], goal]), -np.inf, np.nan,
+                     len(nodes))

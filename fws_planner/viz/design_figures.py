@@ -51,6 +51,8 @@ if TYPE_CHECKING:
 FIG9_I_ND = (0.411, 0.499, 0.587, 0.675)
 #: Smallest obstacle labelled, as a fraction of the lens area.
 LABEL_MIN_FRACTION = 0.004
+#: Proven feasible and the bracket above it: the body-space colours of free and mixed.
+PROVEN, BAND = palette.CATEGORY_COLOURS[2], palette.CATEGORY_COLOURS[3]
 
 
 def build_designs(base: ClimberParams, key: str, values: Sequence[float], pose: int = 1,
@@ -79,31 +81,68 @@ def label_obstacles(ax: Axes, fw: ForceWorkspace, elbow: str = "down",
 
 def plot_small_multiples(fws: Sequence[ForceWorkspace], titles: Sequence[str], path: str | Path,
                          elbow: str = "down", ncols: int | None = None,
-                         suptitle: str | None = None) -> Path:
-    """Body-space FWs side by side (Figure 9 style), obstacles labelled; writes ``path``."""
+                         suptitle: str | None = None,
+                         brackets: Sequence[tuple[float, float, float]] | None = None,
+                         key: str | None = None) -> Path:
+    """Body-space FWs side by side (Figure 9 style), obstacles labelled; writes ``path``.
+
+    With ``brackets`` ((value of ``key``, proven feasible area, upper bound) per design,
+    m^2) a strip below the panels draws each design's feasible area as its bracket: the
+    proven area and, as an error bar, up to proven + unresolved.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     n = len(fws)
     ncols = ncols or (n if n <= 4 else int(np.ceil(np.sqrt(n))))
     nrows = int(np.ceil(n / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(2.7 * ncols, 3.5 * nrows + 0.7),
-                             squeeze=False)
-    for ax, fw, title in zip(axes.flat, fws, titles):
+    extra = 1.9 if brackets else 0.0
+    fig = plt.figure(figsize=(2.7 * ncols, 3.5 * nrows + 0.7 + extra))
+    ratios = [3.5] * nrows + ([extra] if brackets else [])
+    gs = fig.add_gridspec(len(ratios), ncols, height_ratios=ratios)
+    axes = [fig.add_subplot(gs[i // ncols, i % ncols]) for i in range(nrows * ncols)]
+    for ax, fw, title in zip(axes, fws, titles):
         plot_body_space(fw, ax, elbow=elbow, title=title)
         label_obstacles(ax, fw, elbow=elbow)
         ax.tick_params(labelsize=7)
         ax.xaxis.label.set_size(8)
         ax.yaxis.label.set_size(8)
         ax.title.set_size(9)
-    for ax in list(axes.flat)[n:]:
+    for ax in axes[n:]:
         ax.axis("off")
+    if brackets:
+        plot_area_brackets(fig.add_subplot(gs[nrows, :]), brackets, key or "design")
     fig.legend(handles=legend_handles(), loc="lower center", ncol=4, frameon=False, fontsize=8)
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
-    fig.tight_layout(rect=(0, 0.09, 1, 0.95 if suptitle else 1))
+    fig.tight_layout(rect=(0, 0.06 if brackets else 0.09, 1, 0.95 if suptitle else 1))
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def plot_area_brackets(ax: Axes, brackets: Sequence[tuple[float, float, float]], key: str,
+                       truth: Sequence[float] | None = None) -> None:
+    """Feasible area (cm^2) per design value: the proven area with an error bar up to the
+    upper bound (proven + unresolved), and the truth where given."""
+    x = np.array([b[0] for b in brackets], dtype=float)
+    lo = np.array([b[1] for b in brackets]) * 1e4
+    hi = np.array([b[2] for b in brackets]) * 1e4
+    ax.errorbar(x, lo, yerr=[np.zeros_like(lo), hi - lo], fmt="o", color=PROVEN, mec="k",
+                ecolor=BAND, elinewidth=6, capsize=0, ms=5,
+                label="proven feasible (bar: up to proven + unresolved)")
+    if truth is not None:
+        ax.plot(x, np.asarray(truth) * 1e4, "k_", ms=14, mew=1.5, label="truth (dense)")
+    for xi, a, b in zip(x, lo, hi):
+        ax.annotate(f"{a:.0f}-{b:.0f}", (xi, b), textcoords="offset points", xytext=(0, 3),
+                    ha="center", fontsize=7)
+    ax.set_xlabel(key, fontsize=8)
+    ax.set_ylabel("feasible area (cm^2)", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left", frameon=False)
+    pad = 0.06 * (x.max() - x.min() if x.size > 1 else 1.0)
+    ax.set_xlim(x.min() - pad, x.max() + pad)
+    ax.set_ylim(0, hi.max() * 1.25 if hi.size else 1)
 
 
 def _edges(v: np.ndarray) -> np.ndarray:
@@ -132,12 +171,41 @@ def chart_matrix(doc: Mapping[str, Any], measure: str) -> tuple[np.ndarray, np.n
     return xs, ys, Z
 
 
+#: Lower and upper bound of a bracketed chart measure in a sweep point.
+BRACKETS = {"feasible_fraction": "feasible_fraction_bounds",
+            "feasible_area": "feasible_area_bounds"}
+
+
+def _bounds_matrix(doc: Mapping[str, Any], measure: str) -> np.ndarray | None:
+    """Upper bounds (ny, nx) of a bracketed measure, from the points' bounds or, in older
+    files, from ``unresolved_area``; None for a measure without a bracket."""
+    if measure not in BRACKETS:
+        return None
+    kx, ky = doc["varied"][:2]
+    upper = {"varied": [kx, ky], "vary": doc["vary"], "points": []}
+    for pt in doc["points"]:
+        if BRACKETS[measure] in pt:
+            hi = pt[BRACKETS[measure]][1]
+        elif "unresolved_area" in pt and "feasible_area" in pt:
+            add = pt["unresolved_area"]
+            if measure == "feasible_fraction":
+                add = add / pt["reachable_area"] if pt.get("reachable_area") else np.nan
+            hi = pt[measure] + add
+        else:
+            continue
+        upper["points"].append({"values": pt["values"], "upper": hi})
+    return chart_matrix(upper, "upper")[2]
+
+
 def plot_design_chart(doc: Mapping[str, Any], path: str | Path,
                       measure: str = "feasible_fraction",
                       mark: ClimberParams | None = None) -> Path:
     """Heat map of ``measure`` over the first two varied keys of a sweep document.
 
-    The table1 design (or ``mark``) is drawn as a star where it lies inside the chart.
+    For a bracketed measure (``feasible_fraction``, ``feasible_area``) the heat map is the
+    proven lower bound, each cell reads ``lower-upper``, and a second panel maps the
+    bracket's width (upper - lower). The table1 design (or ``mark``) is drawn as a star
+    where it lies inside the chart.
     """
     if measure not in CHART_MEASURES:
         raise ValueError(f"measure must be one of {tuple(CHART_MEASURES)}")
@@ -145,59 +213,153 @@ def plot_design_chart(doc: Mapping[str, Any], path: str | Path,
     path.parent.mkdir(parents=True, exist_ok=True)
     kx, ky = doc["varied"][:2]
     xs, ys, Z = chart_matrix(doc, measure)
-    fig, ax = plt.subplots(figsize=(6.6, 5.4))
+    U = _bounds_matrix(doc, measure)
+    fig, axes = plt.subplots(1, 2 if U is not None else 1, squeeze=False,
+                             figsize=(11.8 if U is not None else 6.6, 5.4))
+    ax = axes[0, 0]
     mesh = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(Z), cmap="viridis",
                          shading="flat")
     cb = fig.colorbar(mesh, ax=ax)
-    cb.set_label(CHART_MEASURES[measure])
+    cb.set_label(CHART_MEASURES[measure] + (" (proven)" if U is not None else ""))
     if Z.size <= 144:
-        lo, hi = np.nanmin(Z) if np.isfinite(Z).any() else 0, np.nanmax(Z) if np.isfinite(
-            Z).any() else 1
-        for i, y in enumerate(ys):
-            for j, x in enumerate(xs):
-                if np.isfinite(Z[i, j]):
-                    light = (Z[i, j] - lo) > 0.6 * (hi - lo)
-                    ax.text(x, y, f"{Z[i, j]:.2f}", ha="center", va="center", fontsize=6,
-                            color="k" if light else "w")
-    ref = mark or ClimberParams.from_name("table1")
-    name = "table1" if mark is None else "design"
-    mx, my = design.value_of(ref, kx), design.value_of(ref, ky)
-    note = ""
-    ex, ey = _edges(xs), _edges(ys)
-    if min(ex) <= mx <= max(ex) and min(ey) <= my <= max(ey):
-        ax.plot([mx], [my], marker="*", ms=22, mfc="none", mec=palette.REFERENCE, mew=1.8,
-                ls="none", label=f"{name} ({kx} = {mx:.3g}, {ky} = {my:.3g})")
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=False)
-    else:
-        note = f"\n({name} at {kx} = {mx:.3g}, {ky} = {my:.3g} lies outside the chart)"
+        _cell_text(ax, xs, ys, Z, U)
+    note = _mark(ax, doc, mark, kx, ky, xs, ys)
     ax.set_xlabel(kx)
     ax.set_ylabel(ky)
     src = doc.get("params_source") or "params"
     ax.set_title(f"Design chart: {measure}, {src} P = {doc.get('pose')}, depth "
                  f"{doc.get('depth')}{note}", fontsize=9)
+    if U is not None:
+        bx = axes[0, 1]
+        width = np.ma.masked_invalid(U - Z)
+        m2 = bx.pcolormesh(_edges(xs), _edges(ys), width, cmap="Oranges", shading="flat")
+        fig.colorbar(m2, ax=bx).set_label("bracket width: unresolved (upper - proven)")
+        bx.set_xlabel(kx)
+        bx.set_ylabel(ky)
+        bx.set_title(f"the truth lies in [proven, proven + unresolved] (depth "
+                     f"{doc.get('depth')})", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
 
 
+def _cell_text(ax: Axes, xs: np.ndarray, ys: np.ndarray, Z: np.ndarray,
+               U: np.ndarray | None) -> None:
+    """Each cell's value (``lower-upper`` with a bracket), light or dark by the colour."""
+    finite = np.isfinite(Z)
+    lo, hi = (np.nanmin(Z), np.nanmax(Z)) if finite.any() else (0.0, 1.0)
+    for i, y in enumerate(ys):
+        for j, x in enumerate(xs):
+            if not finite[i, j]:
+                continue
+            light = (Z[i, j] - lo) > 0.6 * (hi - lo)
+            text = f"{Z[i, j]:.2f}"
+            if U is not None and np.isfinite(U[i, j]):
+                text += f"\n-{U[i, j]:.2f}"
+            ax.text(x, y, text, ha="center", va="center", fontsize=5.5,
+                    color="k" if light else "w")
+
+
+def _mark(ax: Axes, doc: Mapping[str, Any], mark: ClimberParams | None, kx: str, ky: str,
+          xs: np.ndarray, ys: np.ndarray) -> str:
+    """Star the reference design if it lies in the chart; else a note for the title."""
+    ref = mark or ClimberParams.from_name("table1")
+    name = "table1" if mark is None else "design"
+    mx, my = design.value_of(ref, kx), design.value_of(ref, ky)
+    ex, ey = _edges(xs), _edges(ys)
+    if min(ex) <= mx <= max(ex) and min(ey) <= my <= max(ey):
+        ax.plot([mx], [my], marker="*", ms=22, mfc="none", mec=palette.REFERENCE, mew=1.8,
+                ls="none", label=f"{name} ({kx} = {mx:.3g}, {ky} = {my:.3g})")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=False)
+        return ""
+    return f"\n({name} at {kx} = {mx:.3g}, {ky} = {my:.3g} lies outside the chart)"
+
+
 def plot_measure_line(doc: Mapping[str, Any], path: str | Path,
                       measure: str = "feasible_fraction") -> Path:
-    """The measure against the one varied key of a sweep document."""
+    """The measure against the one varied key of a sweep document; a bracketed measure is
+    drawn as its proven value with a band up to its upper bound."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     key = doc["varied"][0]
-    pts = sorted((float(p["values"][key]), float(p[measure])) for p in doc["points"])
+    pts = sorted((float(p["values"][key]), float(p[measure]),
+                  float(p[BRACKETS[measure]][1]) if measure in BRACKETS
+                  and BRACKETS[measure] in p else np.nan) for p in doc["points"])
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     if pts:
-        x, y = zip(*pts)
-        ax.plot(x, y, "-o", ms=4)
+        x, y, hi = (np.array(v) for v in zip(*pts))
+        ax.plot(x, y, "-o", ms=4, label="proven" if np.isfinite(hi).any() else None)
+        if np.isfinite(hi).any():
+            ax.fill_between(x, y, hi, color=BAND, alpha=0.8,
+                            label="bracket: up to proven + unresolved")
     ref = design.value_of(ClimberParams.from_name("table1"), key)
     ax.axvline(ref, color=palette.REFERENCE, ls="--", label=f"table1 ({key} = {ref:.3g})")
     ax.legend(fontsize=8)
     ax.set_xlabel(key)
     ax.set_ylabel(CHART_MEASURES.get(measure, measure))
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def bracket_by_depth(tables: Sequence[str] = ("table1", "table2", "table3"),
+                     depths: Sequence[int] = (5, 6, 7, 8, 9)) -> list[dict[str, Any]]:
+    """Per table and depth: proven feasible area, upper bound and the truth on the same
+    body-space raster (m^2; elbow down, raster L/150), for :func:`plot_bracket_by_depth`."""
+    from fws_planner.core import margin
+
+    out = []
+    for table in tables:
+        model = PlanarClimber(ClimberParams.from_name(table))
+        res = design.default_resolution(model.params)
+        truth = None
+        for depth in depths:
+            fw = build_force_workspace(model, depth=depth)
+            bm = body_map(fw, resolution=res)
+            m = design.measure(fw, resolution=res, bm=bm)
+            if truth is None:
+                q = bm.q.reshape(-1, 2)
+                ok = np.all(np.isfinite(q), axis=-1)
+                f = np.zeros(q.shape[0], dtype=bool)
+                f[ok] = margin.feasible(model, q[ok])
+                truth = float(f.sum()) * bm.resolution**2
+            lo, hi = m.feasible_area_bounds
+            out.append({"table": table, "depth": depth, "feasible_area": lo, "upper": hi,
+                        "true_area": truth})
+    return out
+
+
+def plot_bracket_by_depth(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
+    """The bracket [proven, proven + unresolved] of the feasible area narrowing with the
+    depth, one panel per table, with the truth on the same raster."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tables = list(dict.fromkeys(r["table"] for r in rows))
+    fig, axes = plt.subplots(1, len(tables), figsize=(3.6 * len(tables), 3.4), squeeze=False)
+    for ax, table in zip(axes[0], tables):
+        sel = [r for r in rows if r["table"] == table]
+        d = np.array([r["depth"] for r in sel])
+        lo = np.array([r["feasible_area"] for r in sel]) * 1e4
+        hi = np.array([r["upper"] for r in sel]) * 1e4
+        ax.fill_between(d, lo, hi, color=BAND, alpha=0.9, label="bracket (unresolved)")
+        ax.plot(d, lo, "-o", color="k", mfc=PROVEN, ms=4, lw=1, label="proven feasible")
+        ax.plot(d, hi, "-", color="k", lw=0.6)
+        ax.axhline(sel[0]["true_area"] * 1e4, color="k", ls="--", lw=1, label="truth")
+        for di, a, b in zip(d, lo, hi):
+            ax.annotate(f"{(b - a) / a:.0%}", (di, b), textcoords="offset points",
+                        xytext=(0, 3), ha="center", fontsize=7)
+        ax.set_title(f"{table}, P = 1, elbow down", fontsize=9)
+        ax.set_xlabel("depth", fontsize=8)
+        ax.set_ylabel("feasible body-space area (cm^2)", fontsize=8)
+        ax.set_xticks(d)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7, loc="lower right")
+    fig.suptitle("Design areas with bounds: the bracket narrows with depth (percent: "
+                 "unresolved / proven)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -218,15 +380,19 @@ def demo(out_dir: Path) -> list[str]:
     lines = [f"Figure 9: table1 (a_nd = b_nd = 0.5, h = 0), P = 1, left elbow down, "
              f"depth {depth}"]
     titles = []
+    brackets = []
     for v, fw in zip(FIG9_I_ND, fws):
         m = design.measure(fw)
         titles.append(f"i_nd = {v}" + ("  (table1)" if v == 0.499 else ""))
+        brackets.append((v, *m.feasible_area_bounds))
         obst = ", ".join(f"{k} {a * 1e4:.1f}" for k, a in m.obstacles.items() if a > 0)
         lines.append(f"  i_nd = {v:.3f}: feasible {m.feasible_area * 1e4:6.1f} cm^2 "
-                     f"({m.feasible_fraction:.1%} of the lens), vertical reach "
+                     f"(at most {m.feasible_area_bounds[1] * 1e4:6.1f}; "
+                     f"{m.feasible_fraction:.1%} of the lens), vertical reach "
                      f"{m.vertical_reach:.3f} m; obstacles (cm^2): {obst or 'none'}")
     path = plot_small_multiples(
         fws, titles, out_dir / "fig9_i_nd.png", elbow="down",
-        suptitle="FW in body space as the torque limits grow (paper, Figure 9)")
+        suptitle="FW in body space as the torque limits grow (paper, Figure 9)",
+        brackets=brackets, key="i_nd")
     lines.append(f"wrote {path} in {time.perf_counter() - t0:.1f} s")
     return lines

@@ -22,7 +22,13 @@ from fws_planner.core import margin
 from fws_planner.planning.graph import grid_components
 
 SUMMARY_KEYS = {"depth", "speedup_vs_grid_lp", "speedup_vs_paper", "false_feasible_default",
-                "fw_success_rate", "ompl_success_rate", "fw_mb"}
+                "fw_success_rate", "ompl_success_rate", "fw_mb",
+                # issue 12
+                "coverage_by_depth", "coverage_bound_by_depth", "decidable_mixed_area_by_depth",
+                "uniform_mixed_area_by_depth", "build_seconds_by_depth", "fw_certified_rate",
+                "margin_cost_ratio_max", "margin_cost_ratio_median", "ab_margin_cost_ratio",
+                "bottleneck_vs_ompl", "bottleneck_vs_maximin_min", "bracket_ratio_by_depth",
+                "brackets_hold_truth"}
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +40,8 @@ def tiny_report():
 def test_tiny_run_json_structure(tiny_report):
     doc = json.loads(json.dumps(tiny_report.to_dict()))
     assert SUMMARY_KEYS <= set(doc["summary"])
-    for key in ("config", "machine", "build", "throughput", "planning", "memory", "targets"):
+    for key in ("config", "machine", "build", "throughput", "planning", "memory", "targets",
+                "paths", "brackets"):
         assert key in doc
     s = doc["summary"]
     assert s["depth"] == 3
@@ -46,9 +53,14 @@ def test_tiny_run_json_structure(tiny_report):
     assert methods == {"default", "paper", "grid_lp", "grid_vectorised"}
     assert doc["machine"]["nproc"] >= 1 and doc["machine"]["cpu"]
     assert {r["method"] for r in doc["planning"]["summary"]} == {
-        "fw_distance", "fw_margin", "ompl_rrtconnect"}
+        "fw_distance", "fw_margin", "fw_bottleneck", "ompl_rrtconnect"}
     assert doc["planning"]["pair_count"] == 2
-    assert len(doc["planning"]["pairs"]) == 3 * 2  # two FW weights and OMPL per pair
+    assert len(doc["planning"]["pairs"]) == 4 * 2  # three FW weights and OMPL per pair
+    default = [r for r in doc["build"] if r["method"] == "default"][0]
+    assert 0 <= default["coverage"] <= default["coverage_bound"] <= 1  # depth 3: coarse
+    assert 0 <= default["decidable_mixed_area"] <= default["unresolved_area"] + 1e-9
+    assert s["brackets_hold_truth"] is True
+    assert {b["table"] for b in doc["brackets"]} == {"table1"}
 
 
 def test_tiny_run_invariants(tiny_report):
@@ -70,6 +82,7 @@ def test_tiny_run_invariants(tiny_report):
     for p in tiny_report.pairs:
         if p.success and p.method.startswith("fw_"):
             assert p.infeasible_samples == 0 and p.min_d_star > 0
+            assert p.certified and p.margin_cost > 0
         if p.success:
             assert p.min_d_star <= p.endpoint_d_star + 1e-9
     assert any(not p.reference_connected for p in tiny_report.pairs)
@@ -77,6 +90,38 @@ def test_tiny_run_invariants(tiny_report):
     assert "Targets" in text and "summary:" in text
     md = bench.markdown_tables(tiny_report.to_dict())
     assert md.count("| default |") == 1 and "`summary`" in md
+
+
+def test_dense_maximin_agrees_with_the_planner_widest_path():
+    """The bench's maximin (binary search over components) and the planner's fine grid
+    (maximum spanning tree) answer the same question on their own grids: on one grid of the
+    same points they agree exactly."""
+    from fws_planner.bench.optimum import DenseGrid
+
+    model = bench.model_of("table2")
+    g = DenseGrid(model, level=6)
+    rng = np.random.default_rng(2)
+    ok = np.nonzero(g.feasible)[0]
+    for _ in range(4):
+        s, t = rng.choice(ok, 2, replace=False)
+        best = g.maximin(g.points[s], g.points[t])
+        assert best <= min(g.d_star[s], g.d_star[t]) + 1e-9
+        # brute force: the largest level at which s and t are still connected
+        u, v = g.edges()
+        cap = np.minimum(g.d_star[u], g.d_star[v])
+        import scipy.sparse
+        from scipy.sparse.csgraph import connected_components
+
+        brute = -np.inf
+        for level in np.sort(np.unique(cap))[::-1]:
+            keep = cap >= level
+            adj = scipy.sparse.coo_matrix((np.ones(int(keep.sum())), (u[keep], v[keep])),
+                                          shape=(g.points.shape[0],) * 2)
+            lab = connected_components(adj, directed=False)[1]
+            if lab[s] == lab[t]:
+                brute = float(level)
+                break
+        assert best == pytest.approx(min(brute, g.d_star[s], g.d_star[t]))
 
 
 def test_reference_labels_match_margin():

@@ -33,7 +33,8 @@ def test_map_writes_the_contract_json_and_a_figure(tmp_path):
 
 def test_map_accepts_a_parameter_file(tmp_path):
     f = tmp_path / "robot.yaml"
-    f.write_text("W: 50\na: 0.2\nb: 0.2\nL: 0.4\nmu: 0.7\ntau_max: 9\ntau_min: -9\n")
+    f.write_text("W: 50\na: 0.2\nb: 0.2\nL: 0.4\nmu: 0.7\ntau_max: [9, 9, 9]\n"
+                 "tau_min: [-9, -9, -9]\n")
     out = tmp_path / "fw.json"
     assert main(["map", "--params", str(f), "--depth", "4", "--out", str(out)]) == 0
     assert json.loads(out.read_text())["params"]["mu_right"] == 0.7

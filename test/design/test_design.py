@@ -153,11 +153,14 @@ def test_body_space_measures_scale_with_the_lengths():
     m0 = measure(build_force_workspace(PlanarClimber(base), depth=6))
     k = 2.3
     m = measure(build_force_workspace(PlanarClimber(scaled(base, 1.7, k)), depth=6))
-    assert m.feasible_area == pytest.approx(k * k * m0.feasible_area, rel=1e-9)
-    assert m.vertical_reach == pytest.approx(k * m0.vertical_reach, rel=1e-9)
+    # the trees are equal leaf by leaf (above); a raster cell centre that lies on a leaf
+    # boundary may land on either side after scaling: allow two raster cells
+    cell = m.resolution**2
+    assert m.feasible_area == pytest.approx(k * k * m0.feasible_area, abs=2 * cell)
+    assert m.vertical_reach == pytest.approx(k * m0.vertical_reach, abs=2 * m.resolution)
     assert m.components == m0.components
     for name, a in m0.obstacles.items():
-        assert m.obstacles[name] == pytest.approx(k * k * a, rel=1e-9, abs=1e-15)
+        assert m.obstacles[name] == pytest.approx(k * k * a, abs=2 * cell)
     # the lens is evaluated at raster cell centres: a centre on its edge may flip
     assert m.feasible_fraction == pytest.approx(m0.feasible_fraction, abs=1e-4)
 

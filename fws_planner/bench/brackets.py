@@ -1,0 +1,53 @@
+"""Benchmark 6, design areas with bounds: the body-space measures of ``fws sweep`` at each
+table and depth, with the bracket [feasible_area, feasible_area + unresolved_area] and the
+truth on the same raster (the raster cells whose centre is feasible pointwise), which must
+lie inside it.
+
+Examples
+--------
+>>> from fws_planner.bench.config import BenchConfig
+>>> row = bench_brackets(BenchConfig.tiny())[0]
+>>> row.inside, row.feasible_area <= row.true_area <= row.feasible_area + row.unresolved_area
+(True, True)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fws_planner.bench.config import BenchConfig, model_of
+from fws_planner.bench.results import BracketRow
+from fws_planner.core import margin
+from fws_planner.core.bodyspace import body_map
+from fws_planner.core.tree import build_force_workspace
+from fws_planner.design.measures import default_resolution, measure
+
+
+def bench_brackets(cfg: BenchConfig) -> list[BracketRow]:
+    """Bracket of the feasible body-space area (elbow down) per table and depth of ``cfg``.
+
+    Returns
+    -------
+    list of BracketRow
+        One row per (table, depth).
+    """
+    rows = []
+    for table in cfg.tables:
+        model = model_of(table)
+        res = default_resolution(model.params)
+        for depth in cfg.depths:
+            fw = build_force_workspace(model, depth=depth)
+            bm = body_map(fw, resolution=res)
+            m = measure(fw, resolution=res, bm=bm)
+            q = bm.q.reshape(-1, 2)
+            ok = np.all(np.isfinite(q), axis=-1)
+            truth = np.zeros(q.shape[0], dtype=bool)
+            truth[ok] = margin.feasible(model, q[ok])
+            true_area = float(truth.sum()) * bm.resolution**2
+            lo, hi = m.feasible_area, m.feasible_area + m.unresolved_area
+            tol = 1e-12
+            rows.append(BracketRow(table, depth, m.feasible_area, m.unresolved_area,
+                                   m.unresolved_area / m.feasible_area if m.feasible_area
+                                   else float("inf"), true_area,
+                                   lo - tol <= true_area <= hi + tol))
+    return rows
