@@ -296,3 +296,50 @@ def test_design_chart_places_values_and_draws(tmp_path):
     assert np.isnan(chart_matrix(doc, "vertical_reach")[2][1, 2])
     out = plot_design_chart(doc, tmp_path / "chart.png", measure="vertical_reach")
     assert out.is_file() and out.stat().st_size > 10_000
+
+
+# --------------------------------------------------------------------------- brackets
+@pytest.mark.parametrize("name", ("table1", "table2", "table3"))
+def test_the_bracket_holds_the_truth_on_the_same_raster(name):
+    """feasible_area <= truth <= feasible_area + unresolved_area, the truth being the raster
+    cells whose centre is feasible pointwise (a sound labelling cannot do otherwise)."""
+    from fws_planner.core import margin
+
+    model = PlanarClimber(ClimberParams.from_name(name))
+    fw = build_force_workspace(model, depth=6)
+    bm = body_map(fw, resolution=0.004 * model.params.L / 0.304)
+    m = measure(fw, resolution=bm.resolution, bm=bm)
+    q = bm.q.reshape(-1, 2)
+    ok = np.all(np.isfinite(q), axis=-1)
+    truth = np.zeros(q.shape[0], dtype=bool)
+    truth[ok] = margin.feasible(model, q[ok])
+    area = truth.sum() * bm.resolution**2
+    lo, hi = m.feasible_area_bounds
+    assert lo <= area <= hi and lo < hi
+    f_lo, f_hi = m.feasible_fraction_bounds
+    assert f_lo == pytest.approx(m.feasible_fraction) and f_hi > f_lo
+    assert m.to_dict()["feasible_area_bounds"] == [lo, hi]
+
+
+def test_bracket_figures_draw(tmp_path):
+    from fws_planner.viz.design_figures import (
+        plot_bracket_by_depth,
+        plot_design_chart,
+        plot_measure_line,
+    )
+
+    doc = {"varied": ["a_nd", "i_nd"], "vary": {"a_nd": [0.4, 0.5], "i_nd": [0.45, 0.55]},
+           "pose": 1, "depth": 5, "params_source": "table1", "points": []}
+    for a in (0.4, 0.5):
+        for i in (0.45, 0.55):
+            lo = a * i
+            doc["points"].append({"values": {"a_nd": a, "i_nd": i}, "feasible_fraction": lo,
+                                  "feasible_fraction_bounds": [lo, lo + 0.1]})
+    assert plot_design_chart(doc, tmp_path / "c.png").stat().st_size > 10_000
+    line = {"varied": ["i_nd"], "vary": {"i_nd": [0.45, 0.55]},
+            "points": [{"values": {"i_nd": v}, "feasible_fraction": v,
+                        "feasible_fraction_bounds": [v, v + 0.05]} for v in (0.45, 0.55)]}
+    assert plot_measure_line(line, tmp_path / "l.png").stat().st_size > 10_000
+    rows = [{"table": "table1", "depth": d, "feasible_area": 0.05 - 0.01 / d,
+             "upper": 0.05 + 0.02 / d, "true_area": 0.051} for d in (5, 6, 7)]
+    assert plot_bracket_by_depth(rows, tmp_path / "b.png").stat().st_size > 10_000
