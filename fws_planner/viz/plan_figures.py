@@ -296,13 +296,49 @@ def draw_walls_world(ax: Axes, params: ClimberParams, y_lo: float, y_hi: float) 
 
 
 # --------------------------------------------------------------------------- demo
+def plan_figures(fw: ForceWorkspace, a: np.ndarray, b: np.ndarray,
+                 out_dir: Path) -> tuple[list[Path], list[str]]:
+    """Figures 10-13 for the pair a -> b (rad): the distance and margin paths (each with
+    the other weights' paths drawn thin) and their profiles; ``plan_<weight>.json`` for the
+    three weights. Returns (files, lines to print)."""
+    from fws_planner.planning.planner import WEIGHTS, plan
+
+    paths = {}
+    for weight in WEIGHTS:
+        t0 = time.perf_counter()
+        paths[weight] = plan(fw, a, b, weight=weight)
+        paths[weight].stats["seconds_wall"] = time.perf_counter() - t0
+    W = fw.model.force_scale
+    files, lines = [], []
+    for weight, (fig_path, fig_prof) in (("distance", (10, 11)), ("margin", (12, 13))):
+        path = paths[weight]
+        files.append(save_path_figure(
+            fw, path, out_dir / f"fig{fig_path}_{weight}_path.png",
+            title=f"Figure {fig_path}: {weight}-weighted path, Table 2 (A -> B)",
+            others={f"{w} path": p for w, p in paths.items() if w != weight}))
+        files.append(save_profile_figure(
+            fw, path, out_dir / f"fig{fig_prof}_{weight}_profiles.png",
+            title=f"Figure {fig_prof}: torques and contact force ratios along the {weight} "
+                  "path"))
+    for weight, path in paths.items():
+        doc = {**path.to_dict(), "params": fw.model.params.to_dict(), "pose": fw.model.pose}
+        (out_dir / f"plan_{weight}.json").write_text(json.dumps(doc))
+        lines.append(f"Table 2, A {DEMO_A} -> B {DEMO_B}, {weight} weight: "
+                     f"{path.length_body:.2f} m of body travel, min d*/W "
+                     f"{path.min_d_star / W:.3f}, cost under its weight {path.cost:.4g} m, "
+                     f"{'certified' if path.fully_certified else 'not fully certified'}, "
+                     f"{len(path.waypoints)} waypoints, {path.stats['seconds'] * 1e3:.0f} ms")
+    lines.append("  (paper: the d*-based path is about 1.9 m against 0.73 m for the shortest)")
+    return files, lines
+
+
 def demo(out_dir: Path) -> list[str]:
     """Write Figures 10-13 (Table 2) and 15 (Table 3) and the plan / gait JSON."""
     from fws_planner.core.climber import PlanarClimber
     from fws_planner.core.params import ClimberParams
     from fws_planner.planning.cache import FwCache
     from fws_planner.planning.gait import plan_climb
-    from fws_planner.planning.planner import plan, resolve_body
+    from fws_planner.planning.planner import resolve_body
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -319,31 +355,8 @@ def demo(out_dir: Path) -> list[str]:
     lines.append(f"Table 2 FW (depth 7) {fw.stats.seconds:.2f} s, search graph "
                  f"{graph.number_of_nodes()} cells / {graph.number_of_edges()} edges "
                  f"{(time.perf_counter() - t0) * 1e3:.0f} ms")
-    paths = {}
-    for weight in ("distance", "margin"):
-        t0 = time.perf_counter()
-        paths[weight] = plan(fw, a, b, weight=weight)
-        paths[weight].stats["seconds_wall"] = time.perf_counter() - t0
-    W = p2.W
-    files = []
-    for weight, (fig_path, fig_prof) in (("distance", (10, 11)), ("margin", (12, 13))):
-        path = paths[weight]
-        other = "margin" if weight == "distance" else "distance"
-        files.append(save_path_figure(
-            fw, path, out_dir / f"fig{fig_path}_{weight}_path.png",
-            title=f"Figure {fig_path}: {weight}-weighted path, Table 2 (A -> B)",
-            others={f"{other} path": paths[other]}))
-        files.append(save_profile_figure(
-            fw, path, out_dir / f"fig{fig_prof}_{weight}_profiles.png",
-            title=f"Figure {fig_prof}: torques and contact force ratios along the {weight} "
-                  "path"))
-        doc = {**path.to_dict(), "params": p2.to_dict(), "pose": 1}
-        (out_dir / f"plan_{weight}.json").write_text(json.dumps(doc))
-        lines.append(f"Table 2, A {DEMO_A} -> B {DEMO_B}, {weight} weight: "
-                     f"{path.length_body:.2f} m of body travel, min d*/W "
-                     f"{path.min_d_star / W:.3f}, {len(path.waypoints)} waypoints, "
-                     f"{path.stats['seconds'] * 1e3:.0f} ms")
-    lines.append("  (paper: the d*-based path is about 1.9 m against 0.73 m for the shortest)")
+    files, more = plan_figures(fw, a, b, out_dir)
+    lines += more
     p3 = ClimberParams.from_name("table3")
     t0 = time.perf_counter()
     gait = plan_climb(p3, 2.0, depth=7, cache=cache)
