@@ -1,33 +1,35 @@
-"""Gaits of the three-limb climber: two-limb pull-ups across successive stances.
+"""Gaits of the three-limb climber: climbs through holds, searched on the stance graph.
 
 The robot of the paper has three identical limbs (links a and b, a knee actuator each,
 the body at their common joint 2). A :class:`Stance` names the limb on the left wall, the
-limb on the right wall, their contact heights in ``world`` and the pose P of the right
-limb; the third limb is free. The stance's FW is the two-limb FW of the design note with
-h = y_right - y_left, translated by y_left (section 6): one FW per (h, P), served by a
-:class:`~fws_planner.planning.cache.FwCache`, covers every stance of a climb.
+limb on the right wall, the holds under them (heights in ``world`` and friction
+coefficients) and the pose P of the right limb; the third limb is free. The stance's FW is
+the two-limb FW with h = y_right - y_left and the holds' mu_left, mu_right, translated by
+y_left (design note, section 6): one FW per (h, mu_left, mu_right, P), served by a
+:class:`~fws_planner.planning.cache.FwCache`.
 
-A climb (:func:`plan_climb`) repeats, from the start stance:
+A climb (:func:`climb_through_holds`) is a path in the stance graph
+(:mod:`~fws_planner.planning.stance_graph`): a step places the free limb on another hold
+of either wall, transfers the weight at a body position feasible in both stances and
+lifts the limb that was on that wall. The cheapest path (body travel, a cost per transfer
+and a penalty on 1 / min(d*) at each transfer, :class:`~.stance_search.SearchCosts`) to a
+stance from which the body reaches the requested height is searched with A*
+(:func:`~.stance_search.find_route`); when none exists that is a proof (at this depth and
+raster), and the plan returned is the best partial climb with ``reached`` False and the
+reason. Then the continuous plan is made through the chosen sequence: the motion inside
+each stance from where it was entered to its transfer point (:func:`~.planner.plan`), the
+transfer points being the raster points of the regions with the largest min(d*) of the
+two stances, re-evaluated pointwise.
 
-1. if a body position at the requested height is feasible and connected to the current
-   configuration, plan to it and stop;
-2. otherwise lift the lower contact's limb: the free limb is placed ahead, on the same
-   wall, at one of the discretised heights ``base + m * foothold_spacing`` above the
-   contact it replaces (the highest first);
-3. the transfer region is the set of body positions (a raster in ``world``, where both
-   FWs live) feasible and connected in the current FW and feasible in the next one;
-   the transfer point is the raster point with the largest min(d*) of the two stances
-   (d* at the cell centres to rank, then afresh at the best points). The first foothold,
-   from the highest down, whose transfer point has min(d*)/W >= ``min_margin`` is taken
-   (else the best one);
-4. plan the motion to the transfer point in the current FW (:func:`~.planner.plan`),
-   place the free limb, transfer, lift the unloaded limb, continue in the next stance.
+Without a hold file the holds are the evenly spaced footholds of an ideal wall
+(:class:`Footholds`: ``base + m * foothold_spacing`` on each wall from the start contacts,
+the robot's coefficients), through the same search (:func:`plan_climb`).
 
 Charts: every stance's waypoints are the angles (q1, q2) of *its* left limb in its own
 frame (left contact at the origin). At a transfer the same body position is written in
 both charts: if the left limb stays, q is unchanged; if a new limb is placed on the left
-wall, its elbow branch is chosen for margin. The right limb's pose P is kept when it
-stays and chosen for margin when a new limb is placed on the right wall.
+wall, its elbow branch is the transfer's (chosen for margin). The right limb's pose P is
+kept when it stays; a right limb newly placed may take either pose (both are stances).
 
 Example
 -------
@@ -45,7 +47,6 @@ True
 
 from __future__ import annotations
 
-import hashlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -54,20 +55,25 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from fws_planner.core import margin
 from fws_planner.core.progress import progress_bar
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
+from fws_planner.planning import stance_search as ss
 from fws_planner.planning.cache import FwCache
 from fws_planner.planning.cells import planner_cells
 from fws_planner.planning.graph import components
-from fws_planner.planning.planner import (
-    DEFAULT_SPACING,
-    PlannedPath,
-    attach,
-    plan,
+from fws_planner.planning.holds import (
+    MAX_CLIMB,
+    MAX_HOLDS,
+    Hold,
+    HoldSet,
+    generated_count,
+    generated_holds,
+    start_holds,
 )
+from fws_planner.planning.planner import DEFAULT_SPACING, WEIGHTS, PlannedPath, attach, plan
 from fws_planner.planning.stance import LIMBS, Stance
+from fws_planner.planning.stance_graph import StanceGraph
 
 if TYPE_CHECKING:
     from fws_planner.core.climber import PlanarClimber
@@ -78,9 +84,11 @@ if TYPE_CHECKING:
 DEFAULT_FOOTHOLD_SPACING = 0.1
 #: Default body-space raster for transfer regions (m).
 DEFAULT_RESOLUTION = 0.02
-#: Footholds are screened on every SCREEN-th raster point; those scoring at least
-#: SCREEN_SLACK * min_margin there are evaluated on the full raster and their FW.
-SCREEN, SCREEN_SLACK = 4, 1.0
+#: Most transfers one climb may take, and the smallest waypoint spacing (rad) and most
+#: waypoints of a whole climb: limits checked before the work.
+MAX_STEPS = 500
+MIN_SPACING = 1e-3
+MAX_WAYPOINTS = 200_000
 
 
 # --------------------------------------------------------------------------- results
@@ -132,7 +140,7 @@ class Segment:
 
 @dataclass(frozen=True)
 class GaitPlan:
-    """A whole climb.
+    """A whole climb (or, with ``reached`` False, the best partial one).
 
     Attributes
     ----------
@@ -140,17 +148,20 @@ class GaitPlan:
     segments: one per stance, the waypoints in that stance's chart.
     transfers: between consecutive segments.
     climbed: rise of the body from the start to the end (m).
-    stats: counts and timing (steps, FW builds, cache hits, seconds, ...).
+    stats: counts and timing (steps, FW builds, cache hits, stance graph, seconds, ...).
     fws: the FW of each stance (not serialised).
     regions: per transfer, the body positions (k, 2) of its transfer region in ``world``
-        (raster cell centres, not serialised).
+        (raster points, not serialised).
+    reached: the requested height was reached.
+    reason: when not, how high the body can get and what stops it.
+    holds: the holds the climb was searched over (``hold`` indices refer to them).
 
     Examples
     --------
     >>> from fws_planner import ClimberParams, plan_climb
     >>> g = plan_climb(ClimberParams.from_name("table3"), climb=0.2, depth=6)
     >>> sorted(g.to_dict()), len(g.segments) == len(g.stances) == len(g.transfers) + 1
-    (['climbed', 'segments', 'stances', 'transfers'], True)
+    (['climbed', 'holds', 'reached', 'segments', 'stances', 'transfers'], True)
     """
 
     stances: tuple[Stance, ...]
@@ -160,32 +171,35 @@ class GaitPlan:
     stats: dict[str, Any] = field(default_factory=dict)
     fws: tuple[ForceWorkspace, ...] = field(default=(), compare=False, repr=False)
     regions: tuple[np.ndarray, ...] = field(default=(), compare=False, repr=False)
+    reached: bool = True
+    reason: str = ""
+    holds: HoldSet | None = field(default=None, compare=False, repr=False)
 
     def __repr__(self) -> str:
         return (f"GaitPlan(stances={len(self.stances)}, transfers={len(self.transfers)}, "
-                f"climbed={self.climbed:.4g} m)")
+                f"climbed={self.climbed:.4g} m{'' if self.reached else ', not reached'})")
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        out = {
             "stances": [s.to_dict() for s in self.stances],
             "segments": [s.to_dict() for s in self.segments],
             "transfers": [t.to_dict() for t in self.transfers],
             "climbed": float(self.climbed),
+            "reached": bool(self.reached),
         }
+        if not self.reached:
+            out["reason"] = self.reason
+        if self.holds is not None:
+            out["holds"] = self.holds.to_list()
+        return out
 
 
-# --------------------------------------------------------------------------- body rasters
-@dataclass
-class _Points:
-    """Body positions (world) with, per point, the chart configuration and leaf."""
+@dataclass(frozen=True)
+class Footholds:
+    """Holds of an ideal wall: ``y + m * spacing`` (m) on each wall from the start
+    contacts, with the robot's coefficients (:func:`~.holds.generated_holds`)."""
 
-    body: np.ndarray      # (m, 2)
-    q: np.ndarray         # (m, 2)
-    leaf: np.ndarray      # (m,)
-    up: np.ndarray        # (m,) left elbow up
-
-    def subset(self, mask: np.ndarray) -> _Points:
-        return _Points(self.body[mask], self.q[mask], self.leaf[mask], self.up[mask])
+    spacing: float = DEFAULT_FOOTHOLD_SPACING
 
 
 def left_elbow_up(model: PlanarClimber, q: np.ndarray) -> np.ndarray:
@@ -197,55 +211,7 @@ def left_elbow_up(model: PlanarClimber, q: np.ndarray) -> np.ndarray:
     return X[..., 0] * J1[..., 1] - X[..., 1] * J1[..., 0] > 0
 
 
-def _raster(params, y_lo: float, y_hi: float, res: float) -> np.ndarray:
-    """World points strictly between the walls on a grid aligned to multiples of res."""
-    nx_ = max(1, round(params.L / res))
-    xs = (np.arange(nx_) + 0.5) * (params.L / nx_)
-    j0, j1 = math.floor(y_lo / res), math.ceil(y_hi / res)
-    ys = (np.arange(j0, j1) + 0.5) * res
-    X, Y = np.meshgrid(xs, ys)
-    return np.stack([X.ravel(), Y.ravel()], axis=-1)
-
-
-def _in_fw(fw, pts_world: np.ndarray, y_off: float, elbows=("down", "up"),
-           component: int | None = None) -> _Points:
-    """Points of ``pts_world`` that are in a feasible leaf of ``fw`` (stance frame at
-    height y_off), one row per (point, elbow) that qualifies."""
-    model = fw.model
-    cells = planner_cells(fw)
-    comp = components(fw) if component is not None else None
-    local = pts_world - np.array([0.0, y_off])
-    bodies, qs, leaves, ups = [], [], [], []
-    for elbow in elbows:
-        q = model.ik_body(local, elbow=elbow)
-        ok = np.all(np.isfinite(q), axis=-1)
-        idx = np.nonzero(ok)[0]
-        leaf = cells.leaf(fw, q[idx])
-        good = cells.feasible[leaf]
-        if comp is not None:
-            good &= comp[leaf] == component
-        bodies.append(pts_world[idx[good]])
-        qs.append(q[idx[good]])
-        leaves.append(leaf[good])
-        ups.append(np.full(int(good.sum()), elbow == "up"))
-    return _Points(np.concatenate(bodies), np.concatenate(qs), np.concatenate(leaves),
-                   np.concatenate(ups))
-
-
 # --------------------------------------------------------------------------- climbing
-@dataclass
-class _Option:
-    stance: Stance
-    fw: Any
-    score: float
-    body: np.ndarray     # transfer point in world
-    q_from: np.ndarray   # in the current chart
-    q_to: np.ndarray
-    d_from: float
-    d_to: float
-    region: np.ndarray
-
-
 def plan_climb(params: ClimberParams, climb: float, depth: int = 7,
                spacing: float = DEFAULT_SPACING,
                foothold_spacing: float = DEFAULT_FOOTHOLD_SPACING, cache: FwCache | None = None,
@@ -254,45 +220,23 @@ def plan_climb(params: ClimberParams, climb: float, depth: int = 7,
                resolution: float = DEFAULT_RESOLUTION, min_margin: float = 0.5,
                max_steps: int | None = None, progress: bool = False,
                limbs: tuple[str, str, str] = LIMBS) -> GaitPlan:
-    """Plan a climb between the two walls: motions in each stance and the transfers.
-
-    See the module docstring for the method (repeated two-limb pull-ups, one FW per
-    relative contact height, shared through the cache).
+    """Plan a climb between two ideal walls (evenly spaced footholds, one coefficient per
+    wall): :func:`climb_through_holds` with :class:`Footholds`.
 
     Parameters
     ----------
     params : ClimberParams
         The climber; its ``h`` is the right contact's height in the start stance (m; the
-        left contact is the origin).
+        left contact is the origin), its ``mu_left``, ``mu_right`` the walls'.
     climb : float
         Requested body rise (m, > 0).
-    depth : int
-        Tree depth of every stance's FW.
-    spacing : float
-        Waypoint spacing inside a stance (rad, joint space).
+    depth, spacing, cache, start_body, weight, alpha, pose, resolution, max_steps, progress,
+    limbs
+        As :func:`climb_through_holds`.
     foothold_spacing : float
         Distance between candidate foothold heights on a wall (m).
-    cache : FwCache, optional
-        FW cache to use (a private one if None).
-    start_body : sequence of float, optional
-        Start body position in ``world`` (m); default: the largest-margin cell.
-    weight : str
-        Edge weight of the motions inside a stance (see :func:`~.planner.plan`).
-    alpha : float
-        Exponent of the margin weight (-).
-    pose : int
-        P of the right limb in the start stance (1 elbow-down, 2 elbow-up).
-    resolution : float
-        Body-space raster of the transfer regions (m).
     min_margin : float
-        min(d*)/W (-) a transfer must reach for a higher foothold to be preferred.
-    max_steps : int, optional
-        Give up after this many transfers (default from the climb and spacing).
-    progress : bool
-        Show a progress bar (stderr) over the climbed height.
-    limbs : tuple of str
-        The three limb names: the start stance's left and right limb, then the free one
-        (default :data:`~fws_planner.planning.stance.LIMBS`).
+        min(d*)/W (-) below which a transfer costs one more step.
 
     Returns
     -------
@@ -302,10 +246,10 @@ def plan_climb(params: ClimberParams, climb: float, depth: int = 7,
     Raises
     ------
     ParameterError
-        If a numeric argument is not a positive finite number.
+        If a numeric argument is out of range or a size limit would be exceeded.
     PlanningError
-        If a stance has no feasible body position, no foothold gives a transfer region,
-        or the climb stalls (``reason`` ``no_connection``).
+        If the start is infeasible (``start_infeasible``) or no climb exists
+        (``no_connection``, the message says how high the body can get and why).
 
     Examples
     --------
@@ -316,89 +260,145 @@ def plan_climb(params: ClimberParams, climb: float, depth: int = 7,
     >>> g.climbed >= 0.3
     True
     """
+    g = climb_through_holds(params, climb, Footholds(foothold_spacing), depth=depth,
+                            spacing=spacing, cache=cache, start_body=start_body, weight=weight,
+                            alpha=alpha, pose=pose, resolution=resolution,
+                            costs=ss.SearchCosts(min_margin=min_margin), max_steps=max_steps,
+                            progress=progress, limbs=limbs)
+    if not g.reached:
+        raise PlanningError(f"no climb: {g.reason}", "no_connection")
+    return g
+
+
+def climb_through_holds(params: ClimberParams, climb: float,
+                        holds: HoldSet | Footholds | None = None, start: Stance | None = None,
+                        *, depth: int = 7, spacing: float = DEFAULT_SPACING,
+                        cache: FwCache | None = None, start_body: npt.ArrayLike | None = None,
+                        start_q: npt.ArrayLike | None = None, weight: str = "distance",
+                        alpha: float = 5.0, pose: int = 1,
+                        resolution: float = DEFAULT_RESOLUTION,
+                        costs: ss.SearchCosts | None = None, max_steps: int | None = None,
+                        progress: bool = False, limbs: tuple[str, ...] = LIMBS,
+                        heuristic: bool = True) -> GaitPlan:
+    """The best climb of ``climb`` metres through ``holds``, or the best partial climb.
+
+    Parameters
+    ----------
+    params : ClimberParams
+        The climber (its h and coefficients are the holds' in every stance).
+    climb : float
+        Requested body rise (m, in (0, :data:`~.holds.MAX_CLIMB`]).
+    holds : HoldSet or Footholds, optional
+        The holds (``world`` heights, m); default ``Footholds()``.
+    start : Stance, optional
+        The start stance (``world`` heights; a contact on no hold becomes a hold with the
+        stance's or the robot's coefficient). Default: the lowest hold of each wall
+        (with Footholds: contacts at 0 and ``params.h``), limbs ``limbs[0]``, ``limbs[1]``,
+        pose ``pose``.
+    depth : int
+        Tree depth of every stance's FW.
+    spacing : float
+        Waypoint spacing inside a stance (rad, >= :data:`MIN_SPACING`).
+    cache : FwCache, optional
+        FW cache (a private one if None).
+    start_body : sequence of float, optional
+        Start body position in ``world`` (m); default: the largest-margin cell.
+    start_q : sequence of float, optional
+        Start configuration in the start stance's chart (rad), instead of ``start_body``.
+    weight, alpha
+        Edge weight of the motions inside a stance and its exponent (:func:`~.planner.plan`).
+    pose : int
+        P of the right limb in the default start stance (1 elbow-down, 2 elbow-up).
+    resolution : float
+        Body-space raster of the transfer regions (m).
+    costs : SearchCosts, optional
+        Weights of the search's cost.
+    max_steps : int, optional
+        Most transfers (default and limit :data:`MAX_STEPS`).
+    progress : bool
+        Show a progress bar (stderr) over the stances planned.
+    limbs : tuple of str
+        Limb names: the default start stance's left and right limb, then the free one.
+    heuristic : bool
+        A* (True) or Dijkstra (False); both give the cheapest climb.
+
+    Returns
+    -------
+    GaitPlan
+        With ``reached`` True the climb; else the climb to the highest reachable body
+        height, and ``reason``.
+
+    Raises
+    ------
+    ParameterError
+        A numeric argument out of range, or a size limit (holds, stances, raster, steps,
+        waypoints) that would be exceeded, checked before the work.
+    InputError
+        A bad start stance or start body position.
+    PlanningError
+        The start is infeasible, or a motion inside a stance cannot be planned.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams
+    >>> hs = HoldSet([Hold("left", 0.0, 0.8), Hold("right", 0.4, 0.8), Hold("left", 0.8, 0.8),
+    ...               Hold("right", 1.2, 0.8)])
+    >>> g = climb_through_holds(ClimberParams.from_name("table3"), 0.5, hs, depth=6)
+    >>> g.reached, [(s.hold_left, s.hold_right) for s in g.stances][:2]
+    (True, [(0, 1), (2, 1)])
+    """
     t0 = time.perf_counter()
-    _check_climb_arguments(climb, foothold_spacing, resolution, spacing, min_margin)
-    cache = cache if cache is not None else FwCache(capacity=32)
+    costs = costs if costs is not None else ss.SearchCosts()
+    max_steps = _check_arguments(params, climb, holds, spacing, resolution, costs, max_steps,
+                                 weight)
+    cache = cache if cache is not None else FwCache(capacity=64)
     before = cache.stats
-    s_ = float(foothold_spacing)
+    holds = holds if holds is not None else Footholds()
     reach = params.a + params.b
-    max_steps = max_steps or math.ceil(climb / s_) * 2 + 8
-
-    def fw_of(stance: Stance) -> ForceWorkspace:
-        return cache.get_or_build(stance.model(params), depth)[0]
-
-    stance = Stance(limbs[0], limbs[1], 0.0, round(params.h, 9), pose)
-    ml = mr = 0  # foothold indices on the left / right wall
-    fw = fw_of(stance)
-    q = _start_configuration(fw, start_body)
-    comp = int(components(fw)[fw.locate(q)]) if fw.label_at(q[None])[0] == FEASIBLE else \
-        int(components(fw)[attach(fw, planner_cells(fw), q, components(fw))[0]])
-    y_start = float(fw.model.body_position(q)[1]) + stance.y_left
-    target = y_start + float(climb)
-
-    stances, segments, transfers, fws, regions = [stance], [], [], [fw], []
-    bar = _bar(climb, progress)
-    for _step in range(max_steps + 1):
-        pts = _in_fw(fw, _raster(params, stance.y_left - reach, stance.y_left + reach,
-                                 resolution), stance.y_left, component=comp)
-        if pts.body.shape[0] == 0:
-            raise PlanningError(f"stance {len(stances) - 1} has no feasible body position "
-                                f"connected to the current one at depth {depth}",
-                                "no_connection")
-        # prefer motions that keep the left knee on its side (no flip through a straight limb)
-        same = pts.up == bool(left_elbow_up(fw.model, q))
-        high = pts.body[:, 1] >= target
-        if (high & same).any():
-            high &= same
-        if high.any():
-            goal = _final_goal(fw, pts, high, target, s_)
-            path = plan(fw, q, goal, weight=weight, alpha=alpha, spacing=spacing,
-                        y_offset=stance.y_left)
-            segments.append(Segment(len(stances) - 1, path))
-            break
-        if len(transfers) >= max_steps:
-            raise PlanningError(f"the climb stalls after {len(transfers)} steps at body height "
-                                f"{float(pts.body[:, 1].max()):.3f} m (target {target:.3f} m)",
-                                "no_connection")
-        lift_left = stance.y_left <= stance.y_right
-        free = next(limb for limb in limbs if limb not in (stance.left, stance.right))
-        option = _next_option(params, stance, free, lift_left, ml, mr, s_, pts, same, fw, fw_of,
-                              min_margin)
-        if option is None:
-            side = "left" if lift_left else "right"
-            raise PlanningError(
-                f"no foothold on the {side} wall gives a transfer region from stance "
-                f"{len(stances) - 1} (contacts at {stance.y_left:g} m / {stance.y_right:g} m) "
-                f"at depth {depth}", "no_connection")
-        q_from = option.q_from
-        path = plan(fw, q, q_from, weight=weight, alpha=alpha, spacing=spacing,
-                    y_offset=stance.y_left)
-        segments.append(Segment(len(stances) - 1, path))
-        new = option.stance
-        if lift_left:
-            ml = round(new.y_left / s_)
-            placed, lifted = new.left, stance.left
-        else:
-            mr = round((new.y_right - round(params.h, 9)) / s_)
-            placed, lifted = new.right, stance.right
-        body = option.body
-        q_last = np.array(path.waypoints[-1].q)
-        transfers.append(Transfer(
-            len(stances) - 1, len(stances), (float(body[0]), float(body[1])),
-            tuple(float(v) for v in q_last), tuple(float(v) for v in option.q_to),
-            placed, lifted, option.d_from, option.d_to))
-        regions.append(option.region)
-        stance, fw, q = new, option.fw, np.array(option.q_to, dtype=float)
-        comp = int(components(fw)[planner_cells(fw).leaf(fw, q[None])[0]])
-        stances.append(stance)
-        fws.append(fw)
-        if bar is not None:
-            bar.update(max(0.0, min(climb, float(body[1]) - y_start) - bar.n))
-    else:  # pragma: no cover - the loop always breaks or raises
-        raise PlanningError("the climb did not finish", "no_connection")
-    if bar is not None:
-        bar.close()
+    if start is None:
+        start = _default_start(params, holds, pose, limbs)
+    free = [n for n in limbs if n not in (start.left, start.right)]
+    if not free:
+        raise InputError(f"a climb needs a third limb; limbs are {list(limbs)}")
+    mus = (start.mu_left if start.mu_left is not None else params.mu_left,
+           start.mu_right if start.mu_right is not None else params.mu_right)
+    q0 = None
+    if isinstance(holds, Footholds):  # generated from the start, up to the target
+        fw0 = cache.get_or_build(start.model(params), depth)[0]
+        q0 = _start_q(fw0, start, start_q, start_body)
+        target = _body_y(fw0, start, q0) + float(climb)
+        holds = generated_holds(start.y_left, start.y_right, target + reach, holds.spacing,
+                                *mus)
+        sid0 = (0, int(holds.indices("right")[0]), start.pose)
+    else:
+        holds, (il, ir) = holds.with_holds([Hold("left", start.y_left, mus[0]),
+                                            Hold("right", start.y_right, mus[1])])
+        sid0 = (il, ir, start.pose)
+    graph = StanceGraph(params, holds, depth, cache, resolution)
+    fw0 = graph.refine(sid0)
+    if q0 is None:
+        q0 = _start_q(fw0, start, start_q, start_body)
+    target = _body_y(fw0, start, q0) + float(climb)
+    if ss.steps_needed(graph, sid0, target) > max_steps:
+        raise ParameterError("max_steps", max_steps, f"a climb of {climb:g} m needs at least "
+                             f"{ss.steps_needed(graph, sid0, target):g} transfers")
+    start_xy = _world_body(fw0, start, q0)
+    node0 = (sid0, _component(fw0, q0))
+    route = ss.find_route(graph, node0, start_xy, target, costs, heuristic)
+    reason = ""
+    if route is None:
+        route = ss.highest_route(graph, node0, start_xy, costs)
+        top = graph.top(route.nodes[-1])
+        reason = (f"highest reachable body height {top:.3g} m (target {target:.3g} m): "
+                  f"{ss.explain(graph, route.nodes[-1], target)}")
+    if len(route.edges) > max_steps:
+        raise PlanningError(f"the climb needs {len(route.edges)} transfers, more than "
+                            f"max_steps = {max_steps}", "no_connection")
+    parts = _assemble(graph, route, q0, (start.left, start.right, free[0]),
+                      {"weight": weight, "alpha": alpha, "spacing": spacing}, progress)
+    stances, segments, transfers, fws, regions = parts
     end = segments[-1].path.waypoints[-1].body[1]
+    y0 = segments[0].path.waypoints[0].body[1]
     after = cache.stats
     stats = {
         "steps": len(transfers),
@@ -412,42 +412,149 @@ def plan_climb(params: ClimberParams, climb: float, depth: int = 7,
         "fw_cache_hits": (after.hits + after.disk_hits) - (before.hits + before.disk_hits),
         "distinct_fws": len({id(f) for f in fws}),
         "depth": depth,
-        "foothold_spacing": s_,
+        "holds": len(holds),
+        "cost": route.cost,
+        "stance_graph": graph.stats(),
         "seconds": time.perf_counter() - t0,
     }
-    return GaitPlan(tuple(stances), tuple(segments), tuple(transfers), float(end - y_start),
-                    stats, tuple(fws), tuple(regions))
+    return GaitPlan(tuple(stances), tuple(segments), tuple(transfers), float(end - y0),
+                    stats, tuple(fws), tuple(regions), not reason, reason, holds)
 
 
-def _check_climb_arguments(climb: float, foothold_spacing: float, resolution: float,
-                           spacing: float, min_margin: float) -> None:
-    for key, val in (("climb", climb), ("foothold_spacing", foothold_spacing),
-                     ("resolution", resolution), ("spacing", spacing)):
-        if not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+def _check_arguments(params, climb, holds, spacing, resolution, costs, max_steps,
+                     weight) -> int:
+    """Refuse, before any work, arguments out of range and sizes past their limits."""
+    for key, val in (("climb", climb), ("resolution", resolution), ("spacing", spacing)):
+        if isinstance(val, bool) or not isinstance(val, (int, float)) or \
+                not math.isfinite(val) or val <= 0:
             raise ParameterError(key, val, "must be a positive number")
-    if not isinstance(min_margin, (int, float)) or not math.isfinite(min_margin):
-        raise ParameterError("min_margin", min_margin, "must be a finite number")
+    if climb > MAX_CLIMB:
+        raise ParameterError("climb", climb, f"is more than the limit of {MAX_CLIMB:g} m")
+    if spacing < MIN_SPACING:
+        raise ParameterError("spacing", spacing, f"is below the limit of {MIN_SPACING:g} rad "
+                             "(too many waypoints)")
+    if weight not in WEIGHTS:
+        raise ParameterError("weight", weight, f"choose one of {', '.join(WEIGHTS)}")
+    for key in ("step", "travel", "margin", "min_margin", "inflation"):
+        val = getattr(costs, key)
+        least = {"step": 1e-9, "inflation": 1.0}.get(key, 0.0)
+        if not isinstance(val, (int, float)) or not math.isfinite(val) or val < least:
+            raise ParameterError(f"costs.{key}", val, f"must be a finite number >= {least:g}")
+    if max_steps is None:
+        max_steps = MAX_STEPS
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or \
+            not 1 <= max_steps <= MAX_STEPS:
+        raise ParameterError("max_steps", max_steps, f"must be an integer in [1, {MAX_STEPS}]")
+    if isinstance(holds, Footholds):
+        s_ = holds.spacing
+        if isinstance(s_, bool) or not isinstance(s_, (int, float)) or \
+                not math.isfinite(s_) or s_ <= 0:
+            raise ParameterError("foothold_spacing", s_, "must be a positive number")
+        n = generated_count(climb, s_, params.a + params.b)
+        if n > MAX_HOLDS:
+            raise ParameterError("foothold_spacing", s_, f"a climb of {climb:g} m would "
+                                 f"generate {n} holds, more than the limit of {MAX_HOLDS}")
+    elif holds is not None and not isinstance(holds, HoldSet):
+        raise InputError(f"holds must be a HoldSet or Footholds, got {type(holds).__name__}")
+    return max_steps
 
 
-def _next_option(params, stance: Stance, free: str, lift_left: bool, ml: int, mr: int,
-                 s_: float, pts: _Points, same: np.ndarray, fw, fw_of,
-                 min_margin: float) -> _Option | None:
-    """The next stance: first among body positions that keep the left knee on its side
-    (``same``), then among all of them if that gives none reaching ``min_margin``."""
-    W = params.W
-    option = None
-    if same.any() and not same.all():
-        option = _best_foothold(params, stance, free, lift_left, ml, mr, s_, pts.subset(same),
-                                fw, fw_of, W, min_margin)
-    if option is None or option.score < min_margin:
-        other = _best_foothold(params, stance, free, lift_left, ml, mr, s_, pts, fw, fw_of,
-                               W, min_margin)
-        if other is not None and (option is None or other.score > option.score):
-            option = other
-    return option
+def _default_start(params, holds, pose: int, limbs) -> Stance:
+    if pose not in (1, 2):
+        raise ParameterError("pose", pose, "must be 1 (elbow-down) or 2 (elbow-up)")
+    if isinstance(holds, Footholds):
+        return Stance(limbs[0], limbs[1], 0.0, round(params.h, 9), pose)
+    il, ir = start_holds(holds)
+    return Stance(limbs[0], limbs[1], float(holds.y[il]), float(holds.y[ir]), pose,
+                  float(holds.mu[il]), float(holds.mu[ir]), il, ir)
 
 
-def _start_configuration(fw, start_body) -> np.ndarray:
+def _start_q(fw, start: Stance, start_q, start_body) -> np.ndarray:
+    if start_q is not None:
+        q = np.asarray(start_q, dtype=float).reshape(-1)
+        if q.shape != (2,) or not np.all(np.isfinite(q)):
+            raise InputError(f"start configuration {start_q!r} must be two finite numbers")
+        return q
+    return _start_configuration(fw, start_body, start.y_left)
+
+
+def _body_y(fw, start: Stance, q: np.ndarray) -> float:
+    return float(fw.model.body_position(q)[1]) + start.y_left
+
+
+def _world_body(fw, start: Stance, q: np.ndarray) -> np.ndarray:
+    return np.asarray(fw.model.body_position(q), dtype=float) + np.array([0.0, start.y_left])
+
+
+def _component(fw, q: np.ndarray) -> int:
+    comp = components(fw)
+    if fw.label_at(q[None])[0] == FEASIBLE:
+        return int(comp[fw.locate(q[None])[0]])
+    got = attach(fw, planner_cells(fw), q, comp)
+    if got is None:
+        from fws_planner.planning.planner import blocking_constraints
+
+        raise PlanningError(f"start is infeasible: {blocking_constraints(fw.model, q)} binds "
+                            "there", "start_infeasible")
+    return int(comp[got[0]])
+
+
+def _assemble(graph: StanceGraph, route: ss.Route, q0: np.ndarray, limbs: tuple[str, ...],
+              kw: dict[str, Any], progress: bool):
+    """Stances with their limbs, one planned motion per stance, the transfers."""
+    left, right, free = limbs
+    stances, transfers, regions = [], [], []
+    ends = []  # (q in, q out) per stance
+    q_in = np.asarray(q0, dtype=float)
+    for k, node in enumerate(route.nodes):
+        il, ir, pose = node[0]
+        stances.append(Stance(left, right, float(graph.holds.y[il]), float(graph.holds.y[ir]),
+                              pose, float(graph.holds.mu[il]), float(graph.holds.mu[ir]),
+                              il, ir))
+        if k == len(route.edges):
+            row, col, e = route.goal
+            ends.append((q_in, graph.q_at(node[0], row, col, e)))
+            break
+        edge = route.edges[k]
+        q_from = graph.q_at(node[0], edge.row, edge.col, edge.e_from)
+        left_step = edge.target[0][0] != il
+        q_to = graph.q_at(edge.target[0], edge.row, edge.col, edge.e_to) if left_step else q_from
+        ends.append((q_in, q_from))
+        placed = free
+        if left_step:
+            free, left = left, placed
+        else:
+            free, right = right, placed
+        body = graph.body(edge.row, edge.col)
+        transfers.append([k, k + 1, (float(body[0]), float(body[1])), q_from, q_to, placed,
+                          free, graph.d_at(node[0], edge.row, edge.col, edge.e_from),
+                          graph.d_at(edge.target[0], edge.row, edge.col, edge.e_to)])
+        regions.append(graph.region(node, edge.target))
+        q_in = q_to
+    segments, fws = [], []
+    bar = progress_bar(len(ends), enabled=progress, desc="climb", unit="stance", delay=1.0)
+    waypoints = 0
+    for k, ((qa, qb), stance, node) in enumerate(zip(ends, stances, route.nodes)):
+        fw = graph.fws[node[0]]
+        path = plan(fw, qa, qb, y_offset=stance.y_left, **kw)
+        waypoints += len(path.waypoints)
+        if waypoints > MAX_WAYPOINTS:
+            raise PlanningError(f"the climb's waypoints exceed the limit of {MAX_WAYPOINTS}; "
+                                "use a larger spacing", "no_connection")
+        segments.append(Segment(k, path))
+        fws.append(fw)
+        if k < len(transfers):  # the transfer leaves from where the motion ended
+            transfers[k][3] = np.asarray(path.waypoints[-1].q, dtype=float)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    out = [Transfer(a, b, body, tuple(float(v) for v in qf), tuple(float(v) for v in qt), p,
+                    lf, df, dt) for a, b, body, qf, qt, p, lf, df, dt in transfers]
+    return stances, segments, out, fws, regions
+
+
+def _start_configuration(fw, start_body, y_offset: float = 0.0) -> np.ndarray:
     from fws_planner.planning.planner import resolve_body
 
     if start_body is None:
@@ -462,7 +569,7 @@ def _start_configuration(fw, start_body) -> np.ndarray:
     errors = []
     for elbow in ("down", "up"):
         try:
-            q = resolve_body(fw, start_body, elbow=elbow)
+            q = resolve_body(fw, start_body, elbow=elbow, y_offset=y_offset)
         except InputError as exc:
             errors.append(str(exc))
             continue
@@ -472,160 +579,6 @@ def _start_configuration(fw, start_body) -> np.ndarray:
         raise InputError(f"start body position: {errors[0]}")
     from fws_planner.planning.planner import blocking_constraints
 
-    q = resolve_body(fw, start_body)
+    q = resolve_body(fw, start_body, y_offset=y_offset)
     raise PlanningError(f"start is infeasible: {blocking_constraints(fw.model, q)} binds there",
                         "start_infeasible")
-
-
-def _final_goal(fw, pts: _Points, high: np.ndarray, target: float, band: float) -> np.ndarray:
-    """Largest-margin point at or just above the target height."""
-    near = high & (pts.body[:, 1] <= target + band)
-    pick = np.nonzero(near if near.any() else high)[0]
-    d = margin.evaluate(fw.model, pts.q[pick]).d_star
-    return pts.q[pick[int(np.nanargmax(d))]]
-
-
-def _best_foothold(params, stance: Stance, free: str, lift_left: bool, ml: int, mr: int,
-                   s_: float, pts: _Points, fw, fw_of, W: float,
-                   min_margin: float) -> _Option | None:
-    """Choose the next stance. Candidates (footholds from the highest down, and the pose of
-    a new right limb) are first ranked by the pointwise transfer score, max over body
-    positions of min(d*) of the two stances, which needs no FW; only then is the FW of a
-    candidate fetched (or built) and its transfer region taken from the feasible cells."""
-    reach = params.a + params.b
-    base = 0.0 if lift_left else round(params.h, 9)
-    wall_x = 0.0 if lift_left else params.L
-    lifted_y = stance.y_left if lift_left else stance.y_right
-    keep_y = stance.y_right if lift_left else stance.y_left
-    # a new contact must lie within reach of some currently reachable body position
-    dx = np.abs(pts.body[:, 0] - wall_x)
-    rise = np.sqrt(np.maximum(0.0, reach**2 - dx**2))
-    top = float(np.max(pts.body[:, 1] + rise))
-    h_max = math.sqrt(max(0.0, (2 * reach) ** 2 - params.L**2))
-    top = min(top, keep_y + h_max)
-    m_cur = ml if lift_left else mr
-    m_top = math.floor((top - base) / s_ + 1e-9)
-    # screen on every SCREEN-th point (a coarser raster): a ranking, refined below
-    screen = pts.subset(np.arange(pts.body.shape[0]) % SCREEN == 0)
-    d_cur = None
-    # the gait repeats itself (translation invariance): remember screening scores per FW,
-    # keyed by the screened points and the candidate relative to the current left contact
-    rel = np.round(screen.body - np.array([0.0, stance.y_left]), 9)
-    memo = _score_memo(fw)
-    tag = (hashlib.sha1(rel.tobytes() + screen.up.tobytes()).hexdigest(),
-           params.with_overrides({"h": 0.0}).key(), lift_left)
-    best: _Option | None = None
-    screened = []
-    for m in range(m_top, m_cur, -1):  # highest foothold first
-        y_new = round(base + m * s_, 9)
-        if y_new <= lifted_y:
-            break
-        if lift_left:
-            cands = [Stance(free, stance.right, y_new, stance.y_right, stance.pose)]
-        else:
-            cands = [Stance(stance.left, free, stance.y_left, y_new, p) for p in (1, 2)]
-        for cand in cands:
-            key = (tag, round(cand.y_left - stance.y_left, 9),
-                   round(cand.y_right - stance.y_left, 9), cand.pose)
-            score = memo.get(key)
-            if score is None:
-                if d_cur is None:
-                    d_cur = margin.evaluate(fw.model, screen.q).d_star
-                score = _pointwise_score(params, cand, lift_left, screen, d_cur) / W
-                memo[key] = score
-            if not score > 0:
-                continue
-            screened.append((cand, score))
-            if score < SCREEN_SLACK * min_margin:
-                continue
-            opt = _transfer_option(cand, fw_of(cand), lift_left, pts, fw, W)
-            if opt is not None and (best is None or opt.score > best.score):
-                best = opt
-        if best is not None and best.score >= min_margin:
-            return best
-    # nothing reaches min_margin: the best few by pointwise score
-    for cand, _score in sorted(screened, key=lambda cs: -cs[1])[:3]:
-        opt = _transfer_option(cand, fw_of(cand), lift_left, pts, fw, W)
-        if opt is not None and (best is None or opt.score > best.score):
-            best = opt
-    return best
-
-
-def _score_memo(fw) -> dict:
-    """Screening scores of candidate footholds computed on ``fw`` (kept with the FW)."""
-    return fw.derived("gait_scores", lambda _fw: {})
-
-
-def _next_chart(model, cand: Stance, lift_left: bool, pts: _Points):
-    """Configurations of the body positions ``pts`` in the chart of ``cand``: one array per
-    possible branch (the new left limb's elbow; the same q when the left limb stays)."""
-    if not lift_left:
-        return [pts.q]
-    local = pts.body - np.array([0.0, cand.y_left])
-    return [model.ik_body(local, elbow=e) for e in ("down", "up")]
-
-
-def _pointwise_score(params, cand: Stance, lift_left: bool, pts: _Points,
-                     d_cur: np.ndarray) -> float:
-    """max over pts of min(d* now, d* in cand) (N), d* evaluated pointwise; -inf if none."""
-    model = cand.model(params)
-    # the new limb must reach its contact: |X - C_new| in [|a - b|, a + b]
-    contact = (0.0, cand.y_left) if lift_left else (params.L, cand.y_right)
-    dist = np.hypot(pts.body[:, 0] - contact[0], pts.body[:, 1] - contact[1])
-    near = (dist <= params.a + params.b) & (dist >= abs(params.a - params.b))
-    if not near.any():
-        return -np.inf
-    pts = pts.subset(near)
-    charts = _next_chart(model, cand, lift_left, pts)
-    qn = np.concatenate(charts)  # every branch in one batch
-    d_now = np.tile(d_cur[near], len(charts))
-    ok = np.all(np.isfinite(qn), axis=-1)
-    ok[ok] = model.reach(qn[ok]) > 0
-    if not ok.any():
-        return -np.inf
-    q_ok = qn[ok]
-    d_new = margin.evaluate(model, q_ok).d_star
-    good = model.joint_ok(q_ok) & (d_new > 0)
-    if not good.any():
-        return -np.inf
-    return float(np.max(np.minimum(d_now[ok], d_new)[good]))
-
-
-def _transfer_option(cand: Stance, fw_new, lift_left: bool, pts: _Points, fw, W: float,
-                     top_k: int = 24) -> _Option | None:
-    """The transfer region (points of pts in feasible cells of fw_new) and its best point."""
-    if not (fw_new.label == FEASIBLE).any():
-        return None
-    cells = planner_cells(fw_new)
-    model = fw_new.model
-    best_q = np.full(pts.q.shape, np.nan)
-    best_d = np.full(pts.q.shape[0], -np.inf)
-    for qn in _next_chart(model, cand, lift_left, pts):
-        ok = np.all(np.isfinite(qn), axis=-1)
-        d = np.full(ok.shape, -np.inf)
-        leaf = cells.leaf(fw_new, qn[ok])
-        d[ok] = np.where(cells.feasible[leaf], fw_new.d_star[leaf], -np.inf)
-        better = d > best_d
-        best_q[better] = qn[better]
-        best_d[better] = d[better]
-    both = np.isfinite(best_d) & (best_d > 0)
-    if not both.any():
-        return None
-    score = np.where(both, np.minimum(fw.d_star[pts.leaf], best_d), -np.inf)
-    top = np.argsort(-score)[:top_k]
-    top = top[both[top]]
-    d_from = margin.evaluate(fw.model, pts.q[top]).d_star
-    d_to = margin.evaluate(model, best_q[top]).d_star
-    ok = margin.feasible(fw.model, pts.q[top]) & margin.feasible(model, best_q[top])
-    exact = np.where(ok, np.minimum(d_from, d_to), -np.inf)
-    if not np.isfinite(exact).any():
-        return None
-    k = int(np.argmax(exact))
-    i = int(top[k])
-    return _Option(cand, fw_new, float(exact[k]) / W, pts.body[i], pts.q[i], best_q[i],
-                   float(d_from[k]), float(d_to[k]), pts.body[both])
-
-
-def _bar(total: float, enabled: bool):
-    return progress_bar(float(total), enabled=enabled, desc="climb", unit="m", delay=1.0,
-                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} m [{elapsed}]")

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -91,12 +91,20 @@ class Stance:
         Contact heights in ``world`` (m).
     pose : int
         P of the right limb (1 elbow-down, 2 elbow-up).
+    mu_left, mu_right : float, optional
+        Friction coefficients (-) of the holds under the two limbs; None: the robot's
+        (``ClimberParams.mu_left`` / ``mu_right``).
+    hold_left, hold_right : int, optional
+        Indices of those holds in the climb's hold set (labels only: not compared).
 
     Examples
     --------
     >>> s = Stance("limb3", "limb2", 0.8, 0.4)
     >>> s.h, s.chart, s.to_dict()["left"]
     (-0.4, 'stance/limb3-limb2', {'limb': 'limb3', 'y': 0.8})
+    >>> t = Stance("limb1", "limb2", 0.0, 0.4, 1, 0.3, 0.8, hold_left=0, hold_right=5)
+    >>> t.to_dict()["left"], t.params_for(ClimberParams.from_name("table3")).mu_left
+    ({'limb': 'limb1', 'y': 0.0, 'hold': 0, 'mu': 0.3}, 0.3)
     """
 
     left: str
@@ -104,6 +112,10 @@ class Stance:
     y_left: float
     y_right: float
     pose: int = 1
+    mu_left: float | None = None
+    mu_right: float | None = None
+    hold_left: int | None = field(default=None, compare=False)
+    hold_right: int | None = field(default=None, compare=False)
 
     @property
     def h(self) -> float:
@@ -122,20 +134,30 @@ class Stance:
         return stance_joint_names(self.left, self.right)
 
     def params_for(self, base: ClimberParams) -> ClimberParams:
-        """The robot parameters of this stance: ``base`` with h = y_right - y_left (m)."""
-        return replace(base, h=self.h)
+        """The robot parameters of this stance: ``base`` with h = y_right - y_left (m) and
+        the holds' coefficients where the stance has them."""
+        mus = {k: v for k, v in (("mu_left", self.mu_left), ("mu_right", self.mu_right))
+               if v is not None}
+        return replace(base, h=self.h, **mus)
 
     def model(self, base: ClimberParams) -> PlanarClimber:
         """The two-limb model of this stance in its own frame (left contact at the origin)."""
         return PlanarClimber(self.params_for(base), pose=self.pose)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: ``{"left": {"limb", "y"}, "right": {"limb", "y"}, "pose"}`` (m)."""
-        return {
-            "left": {"limb": self.left, "y": float(self.y_left)},
-            "right": {"limb": self.right, "y": float(self.y_right)},
-            "pose": int(self.pose),
-        }
+        """JSON form: ``{"left": {"limb", "y"}, "right": {"limb", "y"}, "pose"}`` (m); each
+        side also has ``"hold"`` and ``"mu"`` when the stance stands on known holds."""
+        out: dict[str, Any] = {}
+        for side, limb, y, hold, mu in (
+                ("left", self.left, self.y_left, self.hold_left, self.mu_left),
+                ("right", self.right, self.y_right, self.hold_right, self.mu_right)):
+            out[side] = {"limb": limb, "y": float(y)}
+            if hold is not None:
+                out[side]["hold"] = int(hold)
+            if mu is not None:
+                out[side]["mu"] = float(mu)
+        out["pose"] = int(self.pose)
+        return out
 
     def to_stance_frame(self, body_world: Sequence[float]) -> np.ndarray:
         """A body position in ``world`` (m) in this stance's shifted frame."""

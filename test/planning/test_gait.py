@@ -73,10 +73,15 @@ def test_limbs_placed_ahead_and_lifted_consistently(gait):
         assert t.lifted in before and t.lifted not in after
         kept = (set(before) & set(after)).pop()
         assert before[kept] == after[kept]  # the other limb does not move
-        assert after[t.placed] > before[t.lifted]  # placed ahead of the lifted one
-        assert before[t.lifted] == min(before.values())  # the lower contact is lifted
+        # the placed limb takes the lifted one's wall (either wall may be stepped)
+        assert (t.placed == b.left) == (t.lifted == a.left)
     for s in gait.stances:
         assert s.left != s.right and {s.left, s.right} <= set(LIMBS)
+        # every contact is one of the generated footholds, with its coefficient
+        for wall, y, mu, hold in (("left", s.y_left, s.mu_left, s.hold_left),
+                                  ("right", s.y_right, s.mu_right, s.hold_right)):
+            assert gait.holds[hold].wall == wall and gait.holds[hold].y == y
+            assert gait.holds[hold].mu == mu == 0.8
 
 
 def test_every_segment_is_feasible_in_its_stance(gait, params):
@@ -101,10 +106,12 @@ def test_fws_are_reused_by_translation(gait, params, cache):
 
 def test_json_document_has_the_contract_keys(gait):
     doc = gait.to_dict()
-    assert set(doc) == {"stances", "segments", "transfers", "climbed"}
+    assert set(doc) == {"stances", "segments", "transfers", "climbed", "reached", "holds"}
+    assert doc["reached"] is True and "reason" not in doc
     s = doc["stances"][0]
-    assert set(s) == {"left", "right", "pose"} and set(s["left"]) == {"limb", "y"}
-    assert s["left"] == {"limb": "limb1", "y": 0.0} and s["pose"] in (1, 2)
+    assert set(s) == {"left", "right", "pose"} and set(s["left"]) == {"limb", "y", "hold", "mu"}
+    assert s["left"] == {"limb": "limb1", "y": 0.0, "hold": 0, "mu": 0.8} and s["pose"] in (1, 2)
+    assert doc["holds"][0] == {"wall": "left", "y": 0.0, "mu": 0.8}
     seg = doc["segments"][1]
     assert set(seg) == {"stance", "waypoints"} and seg["stance"] == 1
     assert set(seg["waypoints"][0]) == {"q", "body", "torques", "friction_ratio", "d_star"}
@@ -140,8 +147,9 @@ def test_cli_gait_writes_the_contract_json_and_figure_15(tmp_path):
     doc = json.loads(out.read_text())
     assert {"stances", "segments", "transfers", "climbed"} <= set(doc)
     assert doc["climbed"] >= 0.8 and doc["params"]["h"] == 0.4
-    assert doc["stances"][0]["left"] == {"limb": "limb1", "y": 0.0}
-    assert doc["stances"][0]["right"] == {"limb": "limb2", "y": 0.4}
+    assert doc["reached"] is True
+    assert doc["stances"][0]["left"] == {"limb": "limb1", "y": 0.0, "hold": 0, "mu": 0.8}
+    assert doc["stances"][0]["right"]["y"] == 0.4 and doc["stances"][0]["right"]["mu"] == 0.8
     for t in doc["transfers"]:
         assert set(t) == {"from", "to", "body", "q_from", "q_to", "placed", "lifted"}
     assert [s["stance"] for s in doc["segments"]] == list(range(len(doc["stances"])))

@@ -1,0 +1,44 @@
+# Forty holds on the two walls of Table 3 (walls 1 m apart), each with its own friction:
+# rock (0.8 - 1.0), painted steel (0.5), a wet patch (0.3). The example of `fws gait --holds`
+# and of the holds benchmark (a 3 m climb). Heights in m from the ground, mu dimensionless.
+holds:
+  - {wall: left, y: 0.00, mu: 0.5}
+  - {wall: left, y: 0.24, mu: 0.9}
+  - {wall: left, y: 0.43, mu: 1.0}
+  - {wall: left, y: 0.58, mu: 0.8}
+  - {wall: left, y: 0.76, mu: 0.9}
+  - {wall: left, y: 1.04, mu: 1.0}
+  - {wall: left, y: 1.21, mu: 0.3}
+  - {wall: left, y: 1.35, mu: 0.8}
+  - {wall: left, y: 1.64, mu: 1.0}
+  - {wall: left, y: 1.85, mu: 0.3}
+  - {wall: left, y: 1.98, mu: 0.5}
+  - {wall: left, y: 2.23, mu: 0.8}
+  - {wall: left, y: 2.36, mu: 0.9}
+  - {wall: left, y: 2.59, mu: 0.8}
+  - {wall: left, y: 2.83, mu: 0.8}
+  - {wall: left, y: 2.99, mu: 0.3}
+  - {wall: left, y: 3.20, mu: 0.9}
+  - {wall: left, y: 3.36, mu: 0.5}
+  - {wall: left, y: 3.63, mu: 0.3}
+  - {wall: left, y: 3.80, mu: 1.0}
+  - {wall: right, y: 0.10, mu: 0.8}
+  - {wall: right, y: 0.30, mu: 0.8}
+  - {wall: right, y: 0.52, mu: 1.0}
+  - {wall: right, y: 0.70, mu: 0.3}
+  - {wall: right, y: 0.86, mu: 1.0}
+  - {wall: right, y: 1.11, mu: 1.0}
+  - {wall: right, y: 1.32, mu: 0.8}
+  - {wall: right, y: 1.52, mu: 0.5}
+  - {wall: right, y: 1.71, mu: 0.9}
+  - {wall: right, y: 1.94, mu: 0.5}
+  - {wall: right, y: 2.14, mu: 0.5}
+  - {wall: right, y: 2.34, mu: 0.8}
+  - {wall: right, y: 2.49, mu: 0.8}
+  - {wall: right, y: 2.68, mu: 0.8}
+  - {wall: right, y: 2.90, mu: 0.5}
+  - {wall: right, y: 3.12, mu: 0.3}
+  - {wall: right, y: 3.27, mu: 0.8}
+  - {wall: right, y: 3.51, mu: 0.9}
+  - {wall: right, y: 3.69, mu: 0.9}
+  - {wall: right, y: 3.85, mu: 0.3}
