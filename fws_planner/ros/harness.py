@@ -369,7 +369,7 @@ def storm_items(rng: random.Random, n: int) -> list[tuple[str, Any, bool]]:
     bad_loads = [
         lambda: load_msg(r(), NAN), lambda: load_msg(0.0, -ROBOT.W, INF),
         lambda: load_msg(0.0, -ROBOT.W, frame=rng.choice(["base", "\x00", "World"])),
-        lambda: load_msg(0.0, -1e300),  # well-formed: refused once its FW shows it
+        lambda: load_msg(0.0, -1e300),  # well-formed: beyond the robot model, refused
     ]
     bad_joints = [
         lambda: joint_msg(j, [NAN, 0.0, 0.0]), lambda: joint_msg(j, [0.0, -INF, 0.0]),

@@ -4,8 +4,9 @@ The adapters refuse what no message of its type may carry (NaN, mismatched array
 frames); these checks refuse what cannot describe *this* robot: a stance it cannot be in
 (:func:`check_stance_geometry`), a joint state that names none of its joints or a chart of
 other limbs (:func:`check_joint_names`, shared with the mock climber through
-:func:`chart_limbs`). Loads are compared in a normal form (:func:`normalise_load`: the
-weight is None) so that the weight and no load share one FW.
+:func:`chart_limbs`), a load the robot model refuses (:func:`check_load`). Loads are
+compared in a normal form (:func:`normalise_load`: the weight is None) so that the weight
+and no load share one FW.
 
 Examples
 --------
@@ -21,9 +22,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 
 from fws_planner.core.params import ClimberParams
-from fws_planner.exceptions import InputError
+from fws_planner.exceptions import InputError, ParameterError
 from fws_planner.planning.stance import Q_NAMES, WORLD, JointReading, Stance, parse_chart
 
 #: Largest |height| of a contact in world (m) the node accepts.
@@ -110,6 +112,26 @@ def normalise_load(load: Load | None, W: float) -> Load | None:
     if abs(load[0]) < 1e-9 and abs(load[1] + W) < 1e-9 and abs(load[2]) < 1e-9:
         return None
     return tuple(float(v) for v in load)
+
+
+def check_load(load: Load | None, robot: ClimberParams) -> None:
+    """InputError for a load the robot model refuses outright (a component beyond
+    :data:`fws_planner.core.params.MAX_MAGNITUDE`): no FW is built for it.
+
+    Parameters
+    ----------
+    load : (float, float, float) or None
+        Force Fx, Fy (N) and moment Mz (N m) on the body; None is the weight.
+    robot : ClimberParams
+        The robot the load is put on.
+    """
+    if load is None:
+        return
+    try:
+        replace(robot, load=load)
+    except ParameterError as exc:
+        raise InputError(f"load {load_text(load, robot.W)} is beyond the robot model: "
+                         f"{exc.reason}") from exc
 
 
 def same_load(a: Load | None, b: Load | None) -> bool:

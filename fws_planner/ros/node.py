@@ -60,6 +60,7 @@ from fws_planner.planning.stance import (
 )
 from fws_planner.ros.inputs import (
     check_joint_names,
+    check_load,
     check_stance_geometry,
     load_text,
     normalise_load,
@@ -302,6 +303,7 @@ class PlannerNode(PlanServices, Node):
         """A load message: a new load starts a build (once there is a stance)."""
         W = self.settings.robot.W
         load = normalise_load(load_from_msg(msg), W)
+        check_load(load, self.settings.robot)
         with self._cv:
             if same_load(load, self._load):
                 return

@@ -44,6 +44,7 @@ from sensor_msgs.msg import JointState, MultiDOFJointState
 
 from fws_planner.core import margin
 from fws_planner.core.angles import wrap_into, wrapped_difference
+from fws_planner.core.params import MAX_MAGNITUDE
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.planning import planner
 from fws_planner.planning.stance import LIMBS, Stance, parse_chart, q_from_reading, reading_of
@@ -355,8 +356,11 @@ def test_stance_fuzz_leaves_a_node_that_plans_correctly(node):
 LOAD_DEFECTS = {"nonfinite": r"load has a non-finite component",
                 "frame": r"load in frame .*must be in 'world'"}
 NOTHING_FEASIBLE = r"load refused: load .* makes every configuration of .* infeasible; keeping"
+#: A load with a component beyond the robot model's limit (1e9 SI) is refused at once.
+BEYOND_MODEL = r"load refused: load .* is beyond the robot model: magnitude above the limit"
 #: Valid loads (N, N, N m): the weight, lighter, sideways with a moment, none; and absurd
-#: ones under which nothing is feasible (refused once their FW shows it).
+#: ones under which nothing is feasible (refused once their FW shows it, or at once when
+#: beyond the robot model's limit).
 FEASIBLE_LOADS = [(0.0, -ROBOT.W, 0.0), (0.0, -20.0, 0.0), (3.0, -30.0, 0.2), (0.0, -0.0, -0.0)]
 ABSURD_LOADS = [(0.0, -1e5, 0.0), (1e300, 0.0, 0.0), (0.0, -1e300, 0.0), (0.0, 0.0, 1e300)]
 
@@ -392,6 +396,9 @@ def check_load(node, case) -> str:
     if defects:
         assert node._load == before
         return assert_refused(lines, {LOAD_DEFECTS[d] for d in defects})
+    if max(abs(v) for v in load) > MAX_MAGNITUDE:  # no FW is built for it
+        assert node._load == before and node.wait_active().job.load == before
+        return assert_refused(lines, {BEYOND_MODEL})
     assert not refusals(lines)
     active = node.wait_active(timeout=30)  # the load's FW, or the last good load's again
     lines = node.rec.since(k)
@@ -413,7 +420,8 @@ def test_load_messages(node, primary):
     if primary == "valid:feasible":
         assert set(seen) == {"taken"}, seen
     elif primary == "valid:absurd":
-        assert set(seen) == {f"refused: {NOTHING_FEASIBLE}"}, seen
+        assert f"refused: {NOTHING_FEASIBLE}" in seen, seen
+        assert set(seen) <= {f"refused: {NOTHING_FEASIBLE}", f"refused: {BEYOND_MODEL}"}, seen
     else:
         assert f"refused: {LOAD_DEFECTS[primary]}" in seen, seen
 
