@@ -1,11 +1,10 @@
 """Climb composition: a timed multi-stance plan from the robot's configuration to a body goal.
 
 :func:`climb_path` is what the node's ``~/plan_climb`` serves. It runs
-:func:`~fws_planner.planning.gait.plan_climb` from the current body position with the
-current pair and a free third limb, shifts the gait's stances (which start with the left
-contact at y = 0) to the robot's heights in ``world``, joins the configuration the robot is
-in to the gait's start with a plan inside the first stance, plans a last leg from the
-gait's end to the goal inside the final stance, and times the whole with a
+:func:`~fws_planner.planning.gait.climb_through_holds` from the robot's configuration in
+the current stance (heights in ``world``), with a free third limb, through the holds it is
+given (or footholds every ``climb.foothold_spacing`` above the contacts), to a stance in
+which the body goal is feasible and connected (within the tolerance), and times it with a
 :class:`~fws_planner.planning.chart_path.TimeLaw`.
 
 Pure planning: plain values in (a model, a stance, joint coordinates, a body goal, options),
@@ -30,11 +29,13 @@ import numpy as np
 
 from fws_planner.core.angles import wrap_angle, wrapped_difference
 from fws_planner.core.climber import PlanarClimber
-from fws_planner.exceptions import InputError
+from fws_planner.exceptions import InputError, PlanningError
 from fws_planner.planning import gait, planner
 from fws_planner.planning.cache import FwCache
 from fws_planner.planning.chart_path import ChartPath, Segment, TimeLaw, assemble
+from fws_planner.planning.holds import Hold, HoldSet
 from fws_planner.planning.stance import LIMBS, Stance, joint_angles
+from fws_planner.planning.stance_search import SearchCosts
 from fws_planner.planning.waypoint import Waypoint
 
 #: Largest joint-space distance (rad) between the robot's configuration and the gait's
@@ -61,11 +62,11 @@ class ClimbOptions:
     left_elbow : str
         Branch of the left limb for the body goal, ``"down"`` or ``"up"``.
     foothold_spacing : float
-        Distance between candidate foothold heights (m).
+        Distance between candidate foothold heights (m), when no holds are given.
     resolution : float
         Body-space raster of the transfer regions (m).
     min_margin : float
-        min(d*)/W a transfer needs for a higher foothold to win (-).
+        min(d*)/W below which a transfer costs one more step (-).
     max_rise : float
         Largest body rise of one climb (m); a goal higher above the body is refused.
     law : TimeLaw
@@ -128,7 +129,7 @@ def _check_goal(stance: Stance, body0: np.ndarray, goal_y: float,
 
 def climb_path(model: PlanarClimber, stance: Stance, start_q: Sequence[float],
                goal: tuple[float, float], tolerance: float, options: ClimbOptions,
-               cache: FwCache | None = None,
+               cache: FwCache | None = None, holds: HoldSet | Sequence[Hold] | None = None,
                ) -> tuple[ChartPath, list[tuple[Stance, PlanarClimber]]]:
     """The timed plan of a climb from ``start_q`` in ``stance`` to the body ``goal``.
 
@@ -148,49 +149,53 @@ def climb_path(model: PlanarClimber, stance: Stance, start_q: Sequence[float],
         Planning and climb options, and the time law.
     cache : FwCache, optional
         Where the stances' FWs come from (a private cache if None).
+    holds : HoldSet or sequence of Hold, optional
+        The holds in ``world`` (wall, height m, friction coefficient) the climb may stand
+        on; the current contacts are holds too (with the model's coefficients when no
+        hold is at their place). None: footholds every ``options.foothold_spacing`` m
+        above the current contacts, with the model's coefficients.
 
     Returns
     -------
     path : ChartPath
         The timed plan through every stance of the climb.
     parts : list of (Stance, PlanarClimber)
-        Each segment's stance (in ``world``) and model, in order.
+        Each segment's stance (in ``world``, with its holds' coefficients) and model.
 
     Raises
     ------
     InputError
-        The goal is not above the body, higher than ``options.max_rise`` above it, or the
-        robot has no free limb.
+        The goal is not above the body, higher than ``options.max_rise`` above it, the
+        robot has no free limb, or a hold is refused.
     PlanningError
-        No climb or no leg of it could be planned.
+        No climb exists through the holds (``no_connection``: the message says how high the
+        body can get and what stops it), or a leg of it could not be planned.
     """
     start_q = np.asarray(start_q, dtype=float)
     body0 = stance.to_world(model.body_position(start_q))
     climb, free = _check_goal(stance, body0, goal[1], options)
-    dy = stance.y_left  # the gait's frame puts the first left contact at y = 0
-    g = gait.plan_climb(
-        model.params, climb, depth=options.depth, spacing=options.spacing,
-        foothold_spacing=options.foothold_spacing, cache=cache,
-        start_body=(float(body0[0]), float(body0[1] - dy)), weight=options.weight,
-        alpha=options.alpha, pose=model.pose, resolution=options.resolution,
-        min_margin=options.min_margin, limbs=(stance.left, stance.right, free))
+    if holds is None:
+        spec: HoldSet | gait.Footholds = gait.Footholds(options.foothold_spacing)
+    else:
+        spec = holds if isinstance(holds, HoldSet) else HoldSet(holds)
+    g = gait.climb_through_holds(
+        model.params, climb, spec, replace(stance, pose=model.pose), depth=options.depth,
+        spacing=options.spacing, cache=cache, start_q=start_q, weight=options.weight,
+        alpha=options.alpha, resolution=options.resolution,
+        costs=SearchCosts(min_margin=options.min_margin), limbs=(stance.left, stance.right, free),
+        goal_body=goal, goal_elbow=options.left_elbow, goal_tolerance=float(tolerance))
+    if not g.reached:
+        raise PlanningError(f"no climb to y = {goal[1]:g} m: {g.reason}", "no_connection")
     kw = {"weight": options.weight, "alpha": options.alpha, "spacing": options.spacing}
     segments, parts = [], []
-    for k, (seg, gst) in enumerate(zip(g.segments, g.stances)):
-        here = replace(gst, y_left=gst.y_left + dy, y_right=gst.y_right + dy)
+    for k, (seg, here) in enumerate(zip(g.segments, g.stances)):
         fw = g.fws[seg.stance]
         waypoints = list(seg.path.waypoints)
-        shifted = [replace(w, body=(w.body[0], w.body[1] + dy)) for w in waypoints]
         if k == 0 and _angle_gap(waypoints[0].q, start_q) > JOIN_TOLERANCE:
-            # the gait chose its own start: join the robot's configuration to it
+            # the gait starts elsewhere: join the robot's configuration to it
             head = planner.plan(fw, start_q, waypoints[0].q, y_offset=here.y_left, **kw)
-            shifted = list(head.waypoints[:-1]) + shifted
-        if k == len(g.segments) - 1:  # the last leg, to the goal
-            gq = planner.resolve_body(fw, goal, options.left_elbow, y_offset=here.y_left)
-            tail = planner.plan(fw, waypoints[-1].q, gq, tolerance=float(tolerance),
-                                y_offset=here.y_left, **kw)
-            shifted += list(tail.waypoints[1:])
-        segments.append(segment_of(here, fw.model, shifted))
+            waypoints = list(head.waypoints[:-1]) + waypoints
+        segments.append(segment_of(here, fw.model, waypoints))
         parts.append((here, fw.model))
     return assemble(segments, options.law), parts
 

@@ -279,7 +279,8 @@ def climb_through_holds(params: ClimberParams, climb: float,
                         resolution: float = DEFAULT_RESOLUTION,
                         costs: ss.SearchCosts | None = None, max_steps: int | None = None,
                         progress: bool = False, limbs: tuple[str, ...] = LIMBS,
-                        heuristic: bool = True) -> GaitPlan:
+                        heuristic: bool = True, goal_body: npt.ArrayLike | None = None,
+                        goal_elbow: str = "down", goal_tolerance: float = 0.0) -> GaitPlan:
     """The best climb of ``climb`` metres through ``holds``, or the best partial climb.
 
     Parameters
@@ -321,6 +322,13 @@ def climb_through_holds(params: ClimberParams, climb: float,
         Limb names: the default start stance's left and right limb, then the free one.
     heuristic : bool
         A* (True) or Dijkstra (False); both give the cheapest climb.
+    goal_body : sequence of float, optional
+        End with the body exactly here (m, ``world``; its height is the target, ``climb``
+        only bounds the work) rather than anywhere at the requested height.
+    goal_elbow : str
+        Branch of the left limb at ``goal_body``, ``"down"`` or ``"up"``.
+    goal_tolerance : float
+        Largest distance (m) of the end from ``goal_body`` (0: exactly there).
 
     Returns
     -------
@@ -379,23 +387,35 @@ def climb_through_holds(params: ClimberParams, climb: float,
     if q0 is None:
         q0 = _start_q(fw0, start, start_q, start_body)
     target = _body_y(fw0, start, q0) + float(climb)
+    body_goal = _body_goal(goal_body, goal_elbow, goal_tolerance)
+    if body_goal is not None:
+        target = body_goal.xy[1]
     if ss.steps_needed(graph, sid0, target) > max_steps:
         raise ParameterError("max_steps", max_steps, f"a climb of {climb:g} m needs at least "
                              f"{ss.steps_needed(graph, sid0, target):g} transfers")
     start_xy = _world_body(fw0, start, q0)
     node0 = (sid0, _component(fw0, q0))
-    route = ss.find_route(graph, node0, start_xy, target, costs, heuristic)
+    route = ss.find_route(graph, node0, start_xy, target, costs, heuristic, body_goal)
     reason = ""
     if route is None:
         route = ss.highest_route(graph, node0, start_xy, costs)
         top = graph.top(route.nodes[-1])
-        reason = (f"highest reachable body height {top:.3g} m (target {target:.3g} m): "
-                  f"{ss.explain(graph, route.nodes[-1], target)}")
+        if top >= target and body_goal is not None:
+            reason = (f"highest reachable body height {top:.3g} m, but no stance reached "
+                      f"holds the body at ({body_goal.xy[0]:g}, {body_goal.xy[1]:g}) m with "
+                      f"the left elbow {goal_elbow}")
+        else:
+            reason = (f"highest reachable body height {top:.3g} m (target {target:.3g} m): "
+                      f"{ss.explain(graph, route.nodes[-1], target)}")
+    goal_q = None
+    if route.goal is None:  # the body goal, in the last stance's chart
+        goal_q = _goal_q(graph, route.nodes[-1][0], body_goal)
     if len(route.edges) > max_steps:
         raise PlanningError(f"the climb needs {len(route.edges)} transfers, more than "
                             f"max_steps = {max_steps}", "no_connection")
-    parts = _assemble(graph, route, q0, (start.left, start.right, free[0]),
-                      {"weight": weight, "alpha": alpha, "spacing": spacing}, progress)
+    parts = _assemble(graph, route, q0, goal_q, (start.left, start.right, free[0]),
+                      {"weight": weight, "alpha": alpha, "spacing": spacing},
+                      float(goal_tolerance), progress)
     stances, segments, transfers, fws, regions = parts
     end = segments[-1].path.waypoints[-1].body[1]
     y0 = segments[0].path.waypoints[0].body[1]
@@ -499,9 +519,30 @@ def _component(fw, q: np.ndarray) -> int:
     return int(comp[got[0]])
 
 
-def _assemble(graph: StanceGraph, route: ss.Route, q0: np.ndarray, limbs: tuple[str, ...],
-              kw: dict[str, Any], progress: bool):
-    """Stances with their limbs, one planned motion per stance, the transfers."""
+def _body_goal(goal_body, elbow: str, tolerance: float) -> ss.BodyGoal | None:
+    if goal_body is None:
+        return None
+    xy = np.asarray(goal_body, dtype=float).reshape(-1)
+    if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+        raise InputError(f"goal body position {goal_body!r} must be two finite numbers (m)")
+    if elbow not in ("down", "up"):
+        raise InputError(f"left elbow {elbow!r} must be 'down' or 'up'")
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ParameterError("tolerance", tolerance, "must be a finite number >= 0")
+    return ss.BodyGoal((float(xy[0]), float(xy[1])), ("down", "up").index(elbow),
+                       float(tolerance))
+
+
+def _goal_q(graph: StanceGraph, sid, goal: ss.BodyGoal) -> np.ndarray:
+    model = graph.model(sid)
+    local = np.array([goal.xy[0], goal.xy[1] - graph.y_left(sid)])
+    return np.asarray(model.ik_body(local, elbow=("down", "up")[goal.elbow]), dtype=float)
+
+
+def _assemble(graph: StanceGraph, route: ss.Route, q0: np.ndarray, goal_q: np.ndarray | None,
+              limbs: tuple[str, ...], kw: dict[str, Any], tolerance: float, progress: bool):
+    """Stances with their limbs, one planned motion per stance (the last one to ``goal_q``
+    if given, within ``tolerance`` m, else to the route's goal point), the transfers."""
     left, right, free = limbs
     stances, transfers, regions = [], [], []
     ends = []  # (q in, q out) per stance
@@ -512,8 +553,8 @@ def _assemble(graph: StanceGraph, route: ss.Route, q0: np.ndarray, limbs: tuple[
                               pose, float(graph.holds.mu[il]), float(graph.holds.mu[ir]),
                               il, ir))
         if k == len(route.edges):
-            row, col, e = route.goal
-            ends.append((q_in, graph.q_at(node[0], row, col, e)))
+            end = goal_q if goal_q is not None else graph.q_at(node[0], *route.goal)
+            ends.append((q_in, end))
             break
         edge = route.edges[k]
         q_from = graph.q_at(node[0], edge.row, edge.col, edge.e_from)
@@ -536,7 +577,9 @@ def _assemble(graph: StanceGraph, route: ss.Route, q0: np.ndarray, limbs: tuple[
     waypoints = 0
     for k, ((qa, qb), stance, node) in enumerate(zip(ends, stances, route.nodes)):
         fw = graph.fws[node[0]]
-        path = plan(fw, qa, qb, y_offset=stance.y_left, **kw)
+        last = k == len(ends) - 1 and goal_q is not None
+        path = plan(fw, qa, qb, y_offset=stance.y_left, tolerance=tolerance if last else 0.0,
+                    **kw)
         waypoints += len(path.waypoints)
         if waypoints > MAX_WAYPOINTS:
             raise PlanningError(f"the climb's waypoints exceed the limit of {MAX_WAYPOINTS}; "

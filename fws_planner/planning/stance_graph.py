@@ -8,12 +8,9 @@ cache shares one FW between stances with equal h, mu_left, mu_right and P: trans
 invariance, design note section 6). The three limbs are identical, so which limb stands
 where is bookkeeping done when a route is turned into a plan.
 
-Raster. Transfer regions are sets of points of one body-space raster in ``world``
-(:class:`Raster`: columns between the walls, rows at multiples of the resolution), so two
-stances compare on the same points. For each stance and point, for either branch of the
-left limb (elbow down / up), the stance's *record* holds the configuration q (rad, the
-stance's chart) and d* (N) evaluated pointwise; it depends on the model and on where the
-left contact falls between two rows only, so it is shared between translated stances.
+Raster. Transfer regions are sets of points of one body-space raster in ``world``, and
+each stance has a *record* of its pointwise q and d* there, shared by translated stances
+(:mod:`~fws_planner.planning.stance_raster`).
 
 Nodes. Before its FW is built a stance is one *relaxed* node ``(sid, -1)`` whose members
 are the raster points with d* > 0 pointwise; once *refined* (FW built) it is one node
@@ -41,7 +38,7 @@ from __future__ import annotations
 
 import math
 import weakref
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -52,6 +49,8 @@ from fws_planner.exceptions import ParameterError
 from fws_planner.planning.cache import FwCache
 from fws_planner.planning.cells import planner_cells
 from fws_planner.planning.graph import components
+from fws_planner.planning.planner import attach
+from fws_planner.planning.stance_raster import Raster, Record, component_labels, pointwise_record
 
 if TYPE_CHECKING:
     from fws_planner.core.params import ClimberParams
@@ -69,69 +68,6 @@ _MEMOS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 StanceId = tuple[int, int, int]
 Node = tuple[StanceId, int]
-
-
-@dataclass(frozen=True)
-class Raster:
-    """The body-space raster of transfer regions in ``world``.
-
-    Attributes
-    ----------
-    L : float
-        Wall separation (m): columns at ``(i + 0.5) * L / nx``.
-    res : float
-        Row spacing (m): rows at ``(j + 0.5) * res``, j any integer.
-    reach : float
-        Limb reach a + b (m): a stance's rows lie within it of its left contact.
-
-    Examples
-    --------
-    >>> r = Raster(1.0, 0.25, 0.5)
-    >>> r.nx, r.K, r.xs.tolist(), r.row_y(np.array([0, -1])).tolist()
-    (4, 3, [0.125, 0.375, 0.625, 0.875], [0.125, -0.125])
-    >>> r.base(0.6)
-    (2, 0.4)
-    """
-
-    L: float
-    res: float
-    reach: float
-    nx: int = field(init=False, repr=False, compare=False)
-    K: int = field(init=False, repr=False, compare=False)
-    xs: np.ndarray = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        nx = max(1, round(self.L / self.res))
-        object.__setattr__(self, "nx", nx)
-        object.__setattr__(self, "K", math.ceil(self.reach / self.res) + 1)
-        object.__setattr__(self, "xs", (np.arange(nx) + 0.5) * (self.L / nx))
-
-    def row_y(self, j: np.ndarray | int) -> np.ndarray:
-        """World height (m) of row j."""
-        return (np.asarray(j) + 0.5) * self.res
-
-    def base(self, y_left: float) -> tuple[int, float]:
-        """The row below the left contact and the contact's fraction of a row above it."""
-        b = math.floor(y_left / self.res + 1e-9)
-        return b, round(max(0.0, y_left / self.res - b), 9)
-
-    def size(self) -> int:
-        """Points x branches of one stance record."""
-        return (2 * self.K + 1) * self.nx * 2
-
-
-@dataclass(frozen=True)
-class Record:
-    """Pointwise data of one stance on its rows: q (R, nx, 2, 2) (rad; axis 2 the left
-    elbow, down then up) and d (R, nx, 2) (N; -inf where out of reach, outside a joint
-    range or d* <= 0)."""
-
-    q: np.ndarray
-    d: np.ndarray
-    feasible: bool = field(init=False, compare=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "feasible", bool(np.isfinite(self.d).any()))
 
 
 @dataclass(frozen=True)
@@ -167,48 +103,6 @@ def stance_params(params: ClimberParams, holds: HoldSet, sid: StanceId) -> Climb
     il, ir, _pose = sid
     return replace(params, h=round(float(holds.y[ir] - holds.y[il]), 9),
                    mu_left=float(holds.mu[il]), mu_right=float(holds.mu[ir]))
-
-
-def pointwise_record(model: PlanarClimber, raster: Raster, frac: float) -> Record:
-    """q and pointwise d* of ``model`` on rows -K..K around a left contact ``frac`` of a
-    row above its base row."""
-    k = np.arange(-raster.K, raster.K + 1)
-    y_local = (k + 0.5 - frac) * raster.res
-    X, Y = np.meshgrid(raster.xs, y_local)
-    pts = np.stack([X.ravel(), Y.ravel()], axis=-1)
-    # the right limb must reach too: |X - C_R| <= a + b (cheap, before any IK)
-    near = np.hypot(pts[:, 0] - model.params.L, pts[:, 1] - model.params.h) <= raster.reach
-    q = np.full((pts.shape[0], 2, 2), np.nan)
-    if near.any():
-        q[near] = np.stack([model.ik_body(pts[near], elbow="down"),
-                            model.ik_body(pts[near], elbow="up")], axis=1)
-    flat = q.reshape(-1, 2)
-    d = np.full(flat.shape[0], -np.inf)
-    ok = np.nonzero(np.all(np.isfinite(flat), axis=-1))[0]
-    if ok.size:
-        with np.errstate(invalid="ignore"):
-            ok = ok[model.reach(flat[ok]) > 0]
-    if ok.size:
-        qo = flat[ok]
-        dd = margin.evaluate(model, qo).d_star
-        with np.errstate(invalid="ignore"):
-            good = model.joint_ok(qo) & np.isfinite(dd) & (dd > 0)
-        d[ok[good]] = dd[good]
-    shape = (k.size, raster.nx, 2)
-    return Record(q.reshape(*shape, 2), d.reshape(shape))
-
-
-def component_labels(fw: ForceWorkspace, record: Record) -> np.ndarray:
-    """Component of the feasible cell each record point lies in (-1: none)."""
-    cells = planner_cells(fw)
-    comp = components(fw)
-    flat_q = record.q.reshape(-1, 2)
-    lab = np.full(flat_q.shape[0], -1, dtype=np.int64)
-    ok = np.nonzero(np.isfinite(record.d.reshape(-1)))[0]
-    if ok.size:
-        leaf = cells.leaf(fw, flat_q[ok])
-        lab[ok] = np.where(cells.feasible[leaf], comp[leaf], -1)
-    return lab.reshape(record.d.shape)
 
 
 class _Memo(dict):
@@ -445,6 +339,29 @@ class StanceGraph:
             return None
         k = ok[int(np.argmax(m.d[ok]))]
         return int(rows[k]), int(m.c[k]), int(m.e[k])
+
+    def reaches(self, node: Node, xy: tuple[float, float], elbow: int,
+                tolerance: float = 0.0) -> bool:
+        """Whether the climb can end at body position ``xy`` (m, ``world``, left-limb
+        branch ``elbow``: 0 down, 1 up) in ``node``: the configuration is in a feasible
+        cell of the node's component or joins one by a checked straight move (relaxed: it
+        is feasible pointwise), or a member lies within ``tolerance`` (m) of ``xy``."""
+        sid, comp = node
+        model = self.model(sid)
+        local = np.array([xy[0], xy[1] - self.y_left(sid)])
+        q = np.asarray(model.ik_body(local, elbow=("down", "up")[elbow]), dtype=float)
+        if bool(np.all(np.isfinite(q))) and bool(margin.feasible(model, q[None])[0]):
+            if comp < 0:
+                return True
+            fw = self.fws[sid]
+            if attach(fw, planner_cells(fw), q, components(fw), allowed=comp) is not None:
+                return True
+        if tolerance > 0:
+            m = self._member_list(node)
+            rows = self.record(sid)[0] - self.raster.K + m.r
+            dist = np.hypot(self.raster.xs[m.c] - xy[0], self.raster.row_y(rows) - xy[1])
+            return bool((dist <= tolerance).any())
+        return False
 
     def body(self, row: int, col: int) -> np.ndarray:
         """World body position (m) of raster point (row, col)."""

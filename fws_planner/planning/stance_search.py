@@ -98,7 +98,7 @@ class Route:
     edges : tuple of Edge
         The transfers, one fewer than the nodes.
     goal : (row, col, branch) or None
-        The raster point the climb ends at in the last node.
+        The raster point the climb ends at in the last node (None: at the body goal).
     cost : float
         Cost as defined in the module docstring.
     """
@@ -107,6 +107,16 @@ class Route:
     edges: tuple[Edge, ...]
     goal: tuple[int, int, int] | None
     cost: float
+
+
+@dataclass(frozen=True)
+class BodyGoal:
+    """The climb must end with the body at ``xy`` (m, ``world``), left-limb branch
+    ``elbow`` (0 down, 1 up), or within ``tolerance`` (m) of it."""
+
+    xy: tuple[float, float]
+    elbow: int = 0
+    tolerance: float = 0.0
 
 
 def steps_needed(graph: StanceGraph, sid: StanceId, target: float) -> float:
@@ -141,6 +151,7 @@ class _Search:
     costs: SearchCosts
     target: float | None
     heuristic: bool
+    body_goal: BodyGoal | None = None
     g: dict = field(default_factory=dict)
     parent: dict = field(default_factory=dict)
     entry: dict = field(default_factory=dict)
@@ -173,11 +184,8 @@ class _Search:
         graph, here = self.graph, self.entry[node]
         self.expanded += 1
         g = self.g[node]
-        if self.target is not None and graph.top(node) >= self.target:
-            gp = _goal_point(graph, node, self.target)
-            travel = 0.0 if gp is None else _dist(graph.body(gp[0], gp[1]), here)
-            g_goal = g + self.costs.travel * travel
-            self.push(("goal", node), g_goal, (node, None), None, g_goal)
+        if self.target is not None:
+            self.finish(node)
         top, reach = graph.top(node), graph.raster.reach
         for t in graph.neighbours(node, feasible=False):
             known = graph.known(t)
@@ -190,6 +198,22 @@ class _Search:
                 travel = max(0.0, lo - float(here[1]))
                 g_lb = g + self.costs.step + self.costs.travel * travel
                 self.push(("step", node, t), g_lb, (node, None), None, g_lb + self.h(t, hi))
+
+    def finish(self, node: Node) -> None:
+        """Queue the end of the climb in ``node`` if the goal can be reached there."""
+        graph, goal = self.graph, self.body_goal
+        if goal is None:
+            gp = _goal_point(graph, node, self.target) if graph.top(node) >= self.target \
+                else None
+            if gp is None:
+                return
+            at = graph.body(gp[0], gp[1])
+        elif graph.reaches(node, goal.xy, goal.elbow, goal.tolerance):
+            at = np.asarray(goal.xy, float)
+        else:
+            return
+        g = self.g[node] + self.costs.travel * _dist(at, self.entry[node])
+        self.push(("goal", node), g, (node, None), None, g)
 
     def step(self, node: Node, t: StanceId) -> None:
         """Evaluate the transfers from ``node`` to stance ``t`` and push their targets.
@@ -233,8 +257,9 @@ class _Search:
 
 
 def _search(graph: StanceGraph, start: Node, start_xy: np.ndarray, target: float | None,
-            costs: SearchCosts, heuristic: bool) -> tuple[_Search, Any]:
-    search = _Search(graph, costs, target, heuristic)
+            costs: SearchCosts, heuristic: bool, body_goal: BodyGoal | None = None
+            ) -> tuple[_Search, Any]:
+    search = _Search(graph, costs, target, heuristic, body_goal)
     goal = search.run(start, start_xy)
     graph.counts["states_expanded"] = graph.counts.get("states_expanded", 0) + search.expanded
     graph.counts["searches"] = graph.counts.get("searches", 0) + 1
@@ -250,9 +275,11 @@ def _refine(graph: StanceGraph, nodes: list[Node]) -> int:
 
 
 def find_route(graph: StanceGraph, start: Node, start_xy: np.ndarray, target: float,
-               costs: SearchCosts, heuristic: bool = True) -> Route | None:
+               costs: SearchCosts, heuristic: bool = True, body_goal: BodyGoal | None = None
+               ) -> Route | None:
     """The cheapest climb from ``start`` (a refined node, body at ``start_xy``) to a node
-    whose body reaches ``target`` (m), or None if the refined graph holds none.
+    whose body reaches ``target`` (m), or ``body_goal`` (its height is ``target``), or
+    None if the refined graph holds none.
 
     A* (Dijkstra without ``heuristic``) on the graph with its relaxed stances, refining
     the relaxed stances of the route found and searching again until a route crosses
@@ -264,13 +291,14 @@ def find_route(graph: StanceGraph, start: Node, start_xy: np.ndarray, target: fl
     See the module docstring; the tests hold it equal to :func:`reference_route`.
     """
     while True:
-        search, goal = _search(graph, start, start_xy, float(target), costs, heuristic)
+        search, goal = _search(graph, start, start_xy, float(target), costs, heuristic,
+                               body_goal)
         if goal is None:
             return None
         nodes, edges = search.unwind(goal)
         if _refine(graph, nodes) == 0:
-            return Route(tuple(nodes), tuple(edges), _goal_point(graph, nodes[-1], target),
-                         search.g[goal])
+            point = _goal_point(graph, nodes[-1], target) if body_goal is None else None
+            return Route(tuple(nodes), tuple(edges), point, search.g[goal])
 
 
 def highest_route(graph: StanceGraph, start: Node, start_xy: np.ndarray,
