@@ -137,3 +137,23 @@ def component_labels(fw: ForceWorkspace, record: Record) -> np.ndarray:
         leaf = cells.leaf(fw, flat_q[ok])
         lab[ok] = np.where(cells.feasible[leaf], comp[leaf], -1)
     return lab.reshape(record.d.shape)
+
+
+def feasible_at(fw: ForceWorkspace, y_left: float, bodies: np.ndarray) -> np.ndarray:
+    """True where a body position (m, ``world``; (n, 2)) of the stance whose left contact
+    is at ``y_left`` (m) lies in a feasible cell of its FW, with either left-limb branch.
+
+    >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+    >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table3")), depth=5)
+    >>> feasible_at(fw, 1.0, np.array([[0.5, 1.6], [0.5, 9.0]])).tolist()
+    [True, False]
+    """
+    cells = planner_cells(fw)
+    local = np.asarray(bodies, dtype=float) - np.array([0.0, float(y_left)])
+    out = np.zeros(local.shape[0], dtype=bool)
+    for elbow in ("down", "up"):
+        q = fw.model.ik_body(local, elbow=elbow)
+        ok = np.nonzero(np.all(np.isfinite(q), axis=-1))[0]
+        if ok.size:
+            out[ok] |= cells.feasible[cells.leaf(fw, q[ok])]
+    return out

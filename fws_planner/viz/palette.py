@@ -38,6 +38,10 @@ OTHER_PATH = "#444444"
 #: Limits (torque limits, d* = 0, the reference design).
 LIMIT = "#d62728"
 REFERENCE = "#ff7f0e"
+#: Holds by friction coefficient: a colour map from slippery (red) to grippy (green),
+#: evenly spaced stops over HOLD_FRICTION_RANGE (-).
+HOLD_FRICTION = ("#d73027", "#fc8d59", "#fee08b", "#d9ef8b", "#91cf60", "#1a9850")
+HOLD_FRICTION_RANGE = (0.0, 1.2)
 
 
 def rgba(colour: str, alpha: float = 1.0) -> tuple[float, float, float, float]:
