@@ -48,6 +48,9 @@ if TYPE_CHECKING:
 
 #: The grid has at least 2^GRID_LEVEL points per axis (one per finest cell when deeper).
 GRID_LEVEL = 8
+#: The bottleneck weight's grid: one level finer (a widest path turns on the d* at one
+#: saddle, which a coarser grid misses by its gradient times half a step).
+BOTTLENECK_LEVEL = 9
 
 
 def _inset(n: int) -> np.ndarray:
@@ -92,11 +95,11 @@ class FineGrid:
         (E,) body travel along each edge (m).
     """
 
-    def __init__(self, fw: ForceWorkspace) -> None:
+    def __init__(self, fw: ForceWorkspace, level: int = GRID_LEVEL) -> None:
         model = fw.model
         n = model.dim
         cells = planner_cells(fw)
-        self.level = max(fw.depth, GRID_LEVEL)
+        self.level = max(fw.depth, int(level))
         size = 1 << self.level
         self.step = cells.span / size
         self.lower = cells.lower
@@ -158,32 +161,34 @@ class FineGrid:
 
     def matrix(self, weight: str, alpha: float = 5.0,
                allowed: np.ndarray | None = None) -> scipy.sparse.csr_matrix:
-        """Sparse symmetric adjacency under ``distance`` or ``margin``.
+        """Sparse symmetric adjacency under ``distance`` or ``margin``, cached per (weight,
+        alpha).
 
-        ``allowed`` (N,) bool keeps only the edges between allowed nodes (not cached);
-        without it the matrix is cached per (weight, alpha).
+        ``allowed`` (N,) bool keeps only the edges between allowed nodes: the cached
+        matrix's structure with the other edges' weights set to inf (not cached).
         """
         key = (weight, float(alpha))
-        mat = self._matrices.get(key) if allowed is None else None
-        if mat is not None:
+        mat = self._matrices.get(key)
+        if mat is None:
+            import scipy.sparse
+
+            w = self.edge_length.copy()
+            if weight == "margin":
+                dn = self.d_star / self.scale
+                w = w * (0.5 * (1.0 / dn[self.edge_u] + 1.0 / dn[self.edge_v])) ** alpha
+            w = np.maximum(w, 1e-15)  # csgraph drops explicit zeros
+            u, v = self.edge_u, self.edge_v
+            mat = scipy.sparse.csr_matrix(
+                (np.concatenate([w, w]), (np.concatenate([u, v]), np.concatenate([v, u]))),
+                shape=(self.size, self.size))
+            self._matrices[key] = mat
+        if allowed is None:
             return mat
         import scipy.sparse
 
-        w = self.edge_length.copy()
-        if weight == "margin":
-            dn = self.d_star / self.scale
-            w = w * (0.5 * (1.0 / dn[self.edge_u] + 1.0 / dn[self.edge_v])) ** alpha
-        w = np.maximum(w, 1e-15)  # csgraph drops explicit zeros
-        u, v = self.edge_u, self.edge_v
-        if allowed is not None:
-            keep = allowed[u] & allowed[v]
-            u, v, w = u[keep], v[keep], w[keep]
-        mat = scipy.sparse.csr_matrix(
-            (np.concatenate([w, w]), (np.concatenate([u, v]), np.concatenate([v, u]))),
-            shape=(self.size, self.size))
-        if allowed is None:
-            self._matrices[key] = mat
-        return mat
+        rows = np.repeat(np.arange(self.size), np.diff(mat.indptr))
+        data = np.where(allowed[rows] & allowed[mat.indices], mat.data, np.inf)
+        return scipy.sparse.csr_matrix((data, mat.indices, mat.indptr), shape=mat.shape)
 
     def near(self, q: np.ndarray, radius: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """Grid points around q (rad): those of the (2 radius + 1)^n grid cells about q's,
@@ -259,6 +264,8 @@ def with_ends(mat: scipy.sparse.csr_matrix, starts: np.ndarray, w_start: np.ndar
                                    shape=(n + 2, n + 2))
 
 
-def fine_grid(fw: ForceWorkspace) -> FineGrid:
-    """The :class:`FineGrid` of ``fw``, built on first use and kept with the FW."""
-    return fw.derived("fine_grid", FineGrid)
+def fine_grid(fw: ForceWorkspace, level: int = GRID_LEVEL) -> FineGrid:
+    """The :class:`FineGrid` of ``fw`` with 2^level points per axis (at least one per finest
+    cell), built on first use and kept with the FW."""
+    level = max(fw.depth, int(level))
+    return fw.derived(f"fine_grid_{level}", lambda f: FineGrid(f, level))

@@ -6,9 +6,10 @@
   is certified.
 * ``margin``: Dijkstra on the fine grid (:mod:`fws_planner.planning.finegrid`) under the
   margin weight, whose edges are certified segments.
-* ``bottleneck``: the widest path on the fine grid (the largest smallest d*, from the
-  maximum spanning tree), then the shortest grid path among the nodes whose d* is at
-  least ``1 - BOTTLENECK_SLACK`` of it (start and goal always admitted).
+* ``bottleneck``: the widest path on a fine grid one level finer
+  (:data:`~fws_planner.planning.finegrid.BOTTLENECK_LEVEL`; the largest smallest d*,
+  from the maximum spanning tree), then the shortest grid path among the nodes whose d*
+  is at least ``1 - BOTTLENECK_SLACK`` of it (start and goal always admitted).
 
 Each route starts and ends at the given points inside feasible leaves; a grid route joins
 them to a grid point near them by a certified segment.
@@ -26,7 +27,7 @@ from fws_planner.exceptions import PlanningError
 from fws_planner.planning import graph as fwgraph
 from fws_planner.planning.cells import planner_cells
 from fws_planner.planning.certify import certify
-from fws_planner.planning.finegrid import fine_grid, with_ends
+from fws_planner.planning.finegrid import BOTTLENECK_LEVEL, FineGrid, fine_grid, with_ends
 from fws_planner.planning.objective import Objective, segment_costs
 
 if TYPE_CHECKING:
@@ -103,14 +104,22 @@ class GridRoute:
     nodes: int
 
 
-def _join(fw: ForceWorkspace, q: np.ndarray) -> tuple[int, np.ndarray]:
-    """The grid node nearest q joined to it by a certified segment, and its image (rad)."""
-    grid = fine_grid(fw)
+def _join(fw: ForceWorkspace, grid: FineGrid, q: np.ndarray,
+          step: float | None = None) -> tuple[int, np.ndarray]:
+    """A grid node next to q joined to it by a certified segment, and its image (rad): the
+    nearest, or with ``step`` (rad) the one whose segment keeps the largest smallest d*
+    (sampled ``step`` apart; for the bottleneck weight)."""
     nodes, images = grid.near(q)
     if nodes.size:
         ok = certify(fw, np.repeat(q[None], nodes.size, 0), images)
         if ok.any():
-            k = int(np.argmax(ok))
+            if step is None:
+                k = int(np.argmax(ok))
+            else:
+                qq = np.repeat(q[None], int(ok.sum()), 0)
+                low = segment_costs(fw.model, qq, images[ok],
+                                    Objective("bottleneck", step=step))[1]
+                k = int(np.nonzero(ok)[0][np.argmax(low)])
             return int(nodes[k]), images[k]
     raise PlanningError(f"no grid point of the fine grid next to {np.round(q, 4).tolist()} "
                         "(its leaf has no certified neighbour)", "no_connection")
@@ -125,11 +134,11 @@ def grid_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, weight: 
     """
     from scipy.sparse.csgraph import dijkstra
 
-    grid = fine_grid(fw)
     if weight == "margin":
         return _margin_route(fw, start, goal, alpha, step)
-    s, s_img = _join(fw, start)
-    t, t_img = _join(fw, goal)
+    grid = fine_grid(fw, BOTTLENECK_LEVEL)
+    s, s_img = _join(fw, grid, start, step)
+    t, t_img = _join(fw, grid, goal, step)
     widest = grid.widest(s, t)
     if not np.isfinite(widest):
         raise no_connection(fw)
@@ -176,8 +185,8 @@ def _margin_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, alpha
     s_nodes, s_cost = _links(fw, start, obj, towards=False)
     t_nodes, t_cost = _links(fw, goal, obj, towards=True)
     if s_nodes.size == 0 or t_nodes.size == 0:
-        s, _ = _join(fw, start)
-        t, _ = _join(fw, goal)
+        s, _ = _join(fw, grid, start)
+        t, _ = _join(fw, grid, goal)
         s_nodes, s_cost, t_nodes, t_cost = np.array([s]), np.ones(1), np.array([t]), np.ones(1)
     M = with_ends(grid.matrix("margin", alpha), s_nodes, s_cost, t_nodes, t_cost)
     n = grid.size
