@@ -44,8 +44,6 @@ PLANNER = "/fws_planner"
 #: How long a message between the processes is given to arrive (s): a trajectory to reach
 #: the mock, or the mock's joint states to reach the planner.
 SETTLE = 0.25
-#: Depth of the client's queues of service answers (the node's request queues are as deep).
-ANSWER_QUEUE = 1000
 #: The planner's inputs (published by the robot, or by a client playing it) and their types.
 INPUTS = {"stance": MultiDOFJointState, "load": WrenchStamped, "joint_states": JointState}
 
@@ -90,13 +88,9 @@ class PlannerClient:
         self._lock = threading.Lock()
         n = self.node
         last = runtime.latched()  # a late subscriber still gets the last message
-        # deep as the node's request queues: a burst of answers must not overflow ours
-        answers = runtime.reliable(ANSWER_QUEUE)
-        self.plan_client = n.create_client(GetPlan, f"{planner}/plan", qos_profile=answers)
-        self.climb_client = n.create_client(GetPlan, f"{planner}/plan_climb",
-                                            qos_profile=answers)
-        self.map_client = n.create_client(GetMap, f"{planner}/get_force_workspace",
-                                          qos_profile=answers)
+        self.plan_client = n.create_client(GetPlan, f"{planner}/plan")
+        self.climb_client = n.create_client(GetPlan, f"{planner}/plan_climb")
+        self.map_client = n.create_client(GetMap, f"{planner}/get_force_workspace")
         n.create_subscription(String, f"{planner}/status", self._on_status, QoSProfile(depth=100))
         n.create_subscription(JointState, "/joint_states", self._keep("joint_states"), 10)
         n.create_subscription(MultiDOFJointState, "/stance", self._on_stance, last)
