@@ -1,12 +1,18 @@
-"""Planning benchmarks (issue 3): a plan on a cached FW, and a 2 m climb cold and warm.
+"""Planning benchmarks (issues 3, 13): a plan on a cached FW, a 2 m climb cold and warm,
+and a 3 m climb through 40 holds cold and warm.
 
-Run: ``.venv/bin/python benchmarks/bench_planning.py [--repeats N] [--json FILE]``.
+Run: ``.venv/bin/python benchmarks/bench_planning.py [--repeats N] [--json FILE] [--docs]``.
 
 * plan: Table 2, depth 7, the FW and its search graph built beforehand (cached); the
   paper-style A -> B pair and random feasible pairs, both weights; median wall time of
   :func:`fws_planner.planning.planner.plan` (target < 20 ms).
 * climb: Table 3, 2 m, depth 7: cold = a fresh :class:`~fws_planner.planning.cache.FwCache` (every
   stance FW built, graphs too; target < 5 s), warm = the same cache again (target < 0.5 s).
+* holds: Table 3, 3 m through the 40 holds of ``config/holds_example.yaml`` (each with its
+  own coefficient), depth 7: cold = a fresh cache (FWs, stance records and edges all made;
+  target < 5 s), warm = the same cache again (target < 1 s); with the stance graph's size
+  (stances within reach, those looked at, those refined into components) and the FWs built.
+  ``--docs`` writes these numbers into docs/planning.md (gaits section).
 """
 
 from __future__ import annotations
@@ -25,8 +31,9 @@ from fws_planner.bench import machine_info
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.exceptions import PlanningError
 from fws_planner.planning.cache import FwCache
-from fws_planner.planning.gait import plan_climb
+from fws_planner.planning.gait import climb_through_holds, plan_climb
 from fws_planner.planning.graph import components, search_graph
+from fws_planner.planning.holds import load_holds
 from fws_planner.planning.planner import plan, resolve_body
 from fws_planner.viz.plan_figures import DEMO_A, DEMO_B
 
@@ -110,18 +117,81 @@ def bench_climb(repeats: int, climb: float = 2.0) -> dict:
     }
 
 
+HOLDS_FILE = Path(__file__).resolve().parents[1] / "config" / "holds_example.yaml"
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "planning.md"
+DOCS_MARKS = ("<!-- holds-bench:start -->", "<!-- holds-bench:end -->")
+
+
+def bench_holds(repeats: int, climb: float = 3.0) -> dict:
+    """A climb through the holds of ``config/holds_example.yaml``, cold and warm."""
+    params = ClimberParams.from_name("table3")
+    holds = load_holds(HOLDS_FILE)
+    cold, warm, cold_cpu, warm_cpu = [], [], [], []
+    gait = None
+    for _ in range(repeats):
+        cache = FwCache(capacity=128)
+        t, c = time.perf_counter(), time.process_time()
+        gait = climb_through_holds(params, climb, holds, depth=7, cache=cache)
+        cold.append(time.perf_counter() - t)
+        cold_cpu.append(time.process_time() - c)
+        for _ in range(2):
+            t, c = time.perf_counter(), time.process_time()
+            again = climb_through_holds(params, climb, holds, depth=7, cache=cache)
+            warm.append(time.perf_counter() - t)
+            warm_cpu.append(time.process_time() - c)
+            assert again.to_dict() == gait.to_dict() and again.stats["fw_builds"] == 0
+    sg = gait.stats["stance_graph"]
+    return {
+        "climb_m": climb, "holds": len(holds), "reached": gait.reached,
+        "climbed_m": gait.climbed, "transfers": len(gait.transfers),
+        "stances_within_reach": sg["stances"], "stances_looked_at": sg["stances_touched"],
+        "stances_refined": sg["stances_refined"], "refined_nodes": sg["refined_nodes"],
+        "stance_records": sg["records_computed"], "searches": sg["searches"],
+        "fw_builds_cold": gait.stats["fw_builds"], "distinct_fws": gait.stats["distinct_fws"],
+        "coefficients_used": sorted({s.mu_left for s in gait.stances}
+                                    | {s.mu_right for s in gait.stances}),
+        "cold_median_s": statistics.median(cold), "cold_max_s": max(cold),
+        "warm_median_s": statistics.median(warm), "warm_max_s": max(warm),
+        "cold_cpu_median_s": statistics.median(cold_cpu),
+        "warm_cpu_median_s": statistics.median(warm_cpu),
+    }
+
+
+def holds_docs(m: dict, h: dict) -> str:
+    """The docs block of the holds benchmark."""
+    return (
+        f"Measured by `benchmarks/bench_planning.py` ({m['nproc']} x {m['cpu']}, Python "
+        f"{m['python']}, {m['date']}, load average {m['load_average_1min']}): a "
+        f"{h['climb_m']:g} m climb of Table 3 through the {h['holds']} holds of "
+        f"`config/holds_example.yaml`, depth 7, {h['transfers']} transfers on holds of mu "
+        f"{', '.join(f'{v:g}' for v in h['coefficients_used'])}:\n\n"
+        "| measure | wall (median) | CPU (median) | target |\n|---|---|---|---|\n"
+        f"| cold cache ({h['fw_builds_cold']} FWs built) | {h['cold_median_s']:.2f} s (max "
+        f"{h['cold_max_s']:.2f}) | {h['cold_cpu_median_s']:.2f} s | < 5 s |\n"
+        f"| warm cache | {h['warm_median_s']:.3f} s (max {h['warm_max_s']:.3f}) | "
+        f"{h['warm_cpu_median_s']:.3f} s | < 1 s |\n\n"
+        f"Stance graph: {h['stances_within_reach']} stances within reach (hold pairs x 2 "
+        f"poses), {h['stances_looked_at']} looked at (pointwise records), "
+        f"{h['stances_refined']} refined into {h['refined_nodes']} component nodes, in "
+        f"{h['searches']} searches.")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=20, help="timed plans per pair (default 20)")
     ap.add_argument("--random-pairs", type=int, default=10)
     ap.add_argument("--climb-repeats", type=int, default=3)
+    ap.add_argument("--holds-repeats", type=int, default=3)
     ap.add_argument("--json", type=Path, help="also write the numbers as JSON")
+    ap.add_argument("--docs", action="store_true",
+                    help="write the holds numbers into docs/planning.md")
     args = ap.parse_args(argv)
     m = machine()
     print(f"machine: {m['nproc']} x {m['cpu']}, Python {m['python']}, numpy {m['numpy']}, "
           f"{m['date']}, load average {m['load_average_1min']}")
     p = bench_plan(args.repeats, args.random_pairs)
     c = bench_climb(args.climb_repeats)
+    h = bench_holds(args.holds_repeats)
     rows = [
         ("plan, table2 depth 7, cached FW, distance", f"{p['distance']['median_ms']:.1f} ms",
          f"{p['distance']['cpu_median_ms']:.1f} ms", f"p90 {p['distance']['p90_ms']:.1f} ms",
@@ -134,6 +204,11 @@ def main(argv=None) -> int:
          f"max {c['cold_max_s']:.2f} s, {c['fw_builds_cold']} FW builds", "< 5 s"),
         ("2 m climb, table3 depth 7, warm cache", f"{c['warm_median_s']:.3f} s",
          f"{c['warm_cpu_median_s']:.3f} s", f"max {c['warm_max_s']:.3f} s", "< 0.5 s"),
+        ("3 m climb, 40 holds, depth 7, cold cache", f"{h['cold_median_s']:.2f} s",
+         f"{h['cold_cpu_median_s']:.2f} s",
+         f"max {h['cold_max_s']:.2f} s, {h['fw_builds_cold']} FW builds", "< 5 s"),
+        ("3 m climb, 40 holds, depth 7, warm cache", f"{h['warm_median_s']:.3f} s",
+         f"{h['warm_cpu_median_s']:.3f} s", f"max {h['warm_max_s']:.3f} s", "< 1 s"),
     ]
     w = max(len(r[0]) for r in rows)
     print(f"{'measure'.ljust(w)}  {'wall':>9}  {'cpu':>9}  {'spread':<30} target")
@@ -146,9 +221,19 @@ def main(argv=None) -> int:
           f"{p['distance']['A_B_length_m']:.2f} m, margin {p['margin']['A_B_length_m']:.2f} m; "
           f"climb: {c['stances']} stances, {c['distinct_fws']} distinct FWs, climbed "
           f"{c['climbed_m']:.2f} m)")
+    print(f"(holds: {h['transfers']} transfers, climbed {h['climbed_m']:.2f} m; stance graph "
+          f"{h['stances_within_reach']} stances within reach, {h['stances_looked_at']} looked "
+          f"at, {h['stances_refined']} refined into {h['refined_nodes']} nodes, "
+          f"{h['searches']} searches; {h['fw_builds_cold']} FWs built cold)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"machine": m, "plan": p, "climb": c}, indent=1))
+        args.json.write_text(json.dumps({"machine": m, "plan": p, "climb": c, "holds": h},
+                                        indent=1))
+    if args.docs:
+        from fws_planner.bench.docs_writer import replace_marked_block
+
+        if not replace_marked_block(DOCS, *DOCS_MARKS, holds_docs(m, h)):
+            print(f"no {DOCS_MARKS[0]} block in {DOCS}; not written", file=sys.stderr)
     return 0
 
 

@@ -357,39 +357,21 @@ def climb_through_holds(params: ClimberParams, climb: float,
     """
     t0 = time.perf_counter()
     costs = costs if costs is not None else ss.SearchCosts()
+    holds = holds if holds is not None else Footholds()
     max_steps = _check_arguments(params, climb, holds, spacing, resolution, costs, max_steps,
                                  weight)
+    body_goal = _body_goal(goal_body, goal_elbow, goal_tolerance)
     cache = cache if cache is not None else FwCache(capacity=64)
     before = cache.stats
-    holds = holds if holds is not None else Footholds()
-    reach = params.a + params.b
-    if start is None:
-        start = _default_start(params, holds, pose, limbs)
+    start = start if start is not None else _default_start(params, holds, pose, limbs)
     free = [n for n in limbs if n not in (start.left, start.right)]
     if not free:
         raise InputError(f"a climb needs a third limb; limbs are {list(limbs)}")
-    mus = (start.mu_left if start.mu_left is not None else params.mu_left,
-           start.mu_right if start.mu_right is not None else params.mu_right)
-    q0 = None
-    if isinstance(holds, Footholds):  # generated from the start, up to the target
-        fw0 = cache.get_or_build(start.model(params), depth)[0]
-        q0 = _start_q(fw0, start, start_q, start_body)
-        target = _body_y(fw0, start, q0) + float(climb)
-        holds = generated_holds(start.y_left, start.y_right, target + reach, holds.spacing,
-                                *mus)
-        sid0 = (0, int(holds.indices("right")[0]), start.pose)
-    else:
-        holds, (il, ir) = holds.with_holds([Hold("left", start.y_left, mus[0]),
-                                            Hold("right", start.y_right, mus[1])])
-        sid0 = (il, ir, start.pose)
+    holds, sid0, q0 = _holds_from_start(params, holds, start, climb, depth, cache, start_q,
+                                        start_body)
     graph = StanceGraph(params, holds, depth, cache, resolution)
     fw0 = graph.refine(sid0)
-    if q0 is None:
-        q0 = _start_q(fw0, start, start_q, start_body)
-    target = _body_y(fw0, start, q0) + float(climb)
-    body_goal = _body_goal(goal_body, goal_elbow, goal_tolerance)
-    if body_goal is not None:
-        target = body_goal.xy[1]
+    target = body_goal.xy[1] if body_goal is not None else _body_y(fw0, start, q0) + climb
     if ss.steps_needed(graph, sid0, target) > max_steps:
         raise ParameterError("max_steps", max_steps, f"a climb of {climb:g} m needs at least "
                              f"{ss.steps_needed(graph, sid0, target):g} transfers")
@@ -397,22 +379,13 @@ def climb_through_holds(params: ClimberParams, climb: float,
     node0 = (sid0, _component(fw0, q0))
     route = ss.find_route(graph, node0, start_xy, target, costs, heuristic, body_goal)
     reason = ""
-    if route is None:
+    if route is None:  # none: the climb as high as the body can get, and why
         route = ss.highest_route(graph, node0, start_xy, costs)
-        top = graph.top(route.nodes[-1])
-        if top >= target and body_goal is not None:
-            reason = (f"highest reachable body height {top:.3g} m, but no stance reached "
-                      f"holds the body at ({body_goal.xy[0]:g}, {body_goal.xy[1]:g}) m with "
-                      f"the left elbow {goal_elbow}")
-        else:
-            reason = (f"highest reachable body height {top:.3g} m (target {target:.3g} m): "
-                      f"{ss.explain(graph, route.nodes[-1], target)}")
-    goal_q = None
-    if route.goal is None:  # the body goal, in the last stance's chart
-        goal_q = _goal_q(graph, route.nodes[-1][0], body_goal)
+        reason = _why(graph, route, target, body_goal)
     if len(route.edges) > max_steps:
         raise PlanningError(f"the climb needs {len(route.edges)} transfers, more than "
                             f"max_steps = {max_steps}", "no_connection")
+    goal_q = _goal_q(graph, route.nodes[-1][0], body_goal) if route.goal is None else None
     parts = _assemble(graph, route, q0, goal_q, (start.left, start.right, free[0]),
                       {"weight": weight, "alpha": alpha, "spacing": spacing},
                       float(goal_tolerance), progress)
@@ -432,6 +405,7 @@ def climb_through_holds(params: ClimberParams, climb: float,
         "fw_cache_hits": (after.hits + after.disk_hits) - (before.hits + before.disk_hits),
         "distinct_fws": len({id(f) for f in fws}),
         "depth": depth,
+        "resolution": float(resolution),
         "holds": len(holds),
         "cost": route.cost,
         "stance_graph": graph.stats(),
@@ -479,10 +453,43 @@ def _check_arguments(params, climb, holds, spacing, resolution, costs, max_steps
     return max_steps
 
 
+def _holds_from_start(params, holds, start: Stance, climb: float, depth: int, cache,
+                      start_q, start_body) -> tuple[HoldSet, tuple[int, int, int],
+                                                    np.ndarray | None]:
+    """The hold set with the start contacts in it, the start stance's id, and the start
+    configuration (resolved here when the footholds are generated up to the target)."""
+    mus = (start.mu_left if start.mu_left is not None else params.mu_left,
+           start.mu_right if start.mu_right is not None else params.mu_right)
+    if isinstance(holds, Footholds):  # generated from the start, up to the target
+        fw0 = cache.get_or_build(start.model(params), depth)[0]
+        q0 = _start_q(fw0, start, start_q, start_body)
+        top = _body_y(fw0, start, q0) + float(climb) + params.a + params.b
+        made = generated_holds(start.y_left, start.y_right, top, holds.spacing, *mus)
+        return made, (0, int(made.indices("right")[0]), start.pose), q0
+    given, (il, ir) = holds.with_holds([Hold("left", start.y_left, mus[0]),
+                                        Hold("right", start.y_right, mus[1])])
+    model = Stance(start.left, start.right, float(given.y[il]), float(given.y[ir]),
+                   start.pose, float(given.mu[il]), float(given.mu[ir])).model(params)
+    fw0 = cache.get_or_build(model, depth)[0]
+    return given, (il, ir, start.pose), _start_q(fw0, start, start_q, start_body)
+
+
+def _why(graph: StanceGraph, route: ss.Route, target: float,
+         body_goal: ss.BodyGoal | None) -> str:
+    """How high the body can get and what stops it (one line)."""
+    top = graph.top(route.nodes[-1])
+    if top >= target and body_goal is not None:
+        return (f"highest reachable body height {top:.3g} m, but no stance reached holds "
+                f"the body at ({body_goal.xy[0]:g}, {body_goal.xy[1]:g}) m with the left "
+                f"elbow {('down', 'up')[body_goal.elbow]}")
+    return (f"highest reachable body height {top:.3g} m (target {target:.3g} m): "
+            f"{ss.explain(graph, route.nodes[-1], target)}")
+
+
 def _default_start(params, holds, pose: int, limbs) -> Stance:
     if pose not in (1, 2):
         raise ParameterError("pose", pose, "must be 1 (elbow-down) or 2 (elbow-up)")
-    if isinstance(holds, Footholds):
+    if holds is None or isinstance(holds, Footholds):
         return Stance(limbs[0], limbs[1], 0.0, round(params.h, 9), pose)
     il, ir = start_holds(holds)
     return Stance(limbs[0], limbs[1], float(holds.y[il]), float(holds.y[ir]), pose,

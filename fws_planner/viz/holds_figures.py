@@ -30,9 +30,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import PatchCollection
 from matplotlib.colors import LinearSegmentedColormap, Normalize
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Rectangle
 
 from fws_planner.planning.stance_raster import feasible_at
 from fws_planner.viz import palette
@@ -56,27 +57,21 @@ def friction_colours() -> tuple[LinearSegmentedColormap, Normalize]:
     return cmap, Normalize(*palette.HOLD_FRICTION_RANGE)
 
 
-def _regions(ax: Axes, gait: GaitPlan, X: np.ndarray, Y: np.ndarray, res: float) -> None:
-    """Each stance's feasible body region (outlined), and the transfer regions (dark)."""
+def _regions(ax: Axes, gait: GaitPlan, X: np.ndarray, Y: np.ndarray) -> None:
+    """Each stance's feasible body region (outlined), and the transfer regions: one dark
+    square per raster point of the transfer raster."""
     pts = np.stack([X.ravel(), Y.ravel()], axis=-1)
     cmap = plt.get_cmap("tab10")
     for k, (stance, fw) in enumerate(zip(gait.stances, gait.fws)):
         mask = feasible_at(fw, stance.y_left, pts).reshape(X.shape).astype(float)
         ax.contourf(X, Y, mask, levels=[0.5, 1.5], colors=[cmap(k % 10)], alpha=0.10)
         ax.contour(X, Y, mask, levels=[0.5], colors=[cmap(k % 10)], linewidths=0.7)
-    xs, ys = X[0], Y[:, 0]
-    for region in gait.regions:
-        if len(region) == 0:
-            continue
-        grid = np.zeros(X.shape, dtype=bool)
-        ix = np.clip(np.round((region[:, 0] - xs[0]) / res).astype(int), 0, xs.size - 1)
-        iy = np.clip(np.round((region[:, 1] - ys[0]) / res).astype(int), 0, ys.size - 1)
-        grid[iy, ix] = True
-        from scipy.ndimage import binary_closing, binary_dilation
-
-        grid = binary_closing(binary_dilation(grid, iterations=1), iterations=1)
-        ax.contourf(X, Y, grid.astype(float), levels=[0.5, 1.5], colors=["#404040"],
-                    alpha=0.45)
+    side = float(gait.stats.get("resolution", 0.02))
+    squares = [Rectangle((x - side / 2, y - side / 2), side, side)
+               for region in gait.regions for x, y in region]
+    if squares:
+        ax.add_collection(PatchCollection(squares, facecolor="#404040", edgecolor="none",
+                                          alpha=0.45, zorder=2))
 
 
 def _holds(ax: Axes, params: ClimberParams, gait: GaitPlan, cmap, norm) -> None:
@@ -131,7 +126,7 @@ def save_holds_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
     X, Y = np.meshgrid(np.arange(resolution / 2, params.L, resolution),
                        np.arange(y_lo, y_hi, resolution))
     fig, ax = plt.subplots(figsize=(6.0, max(6.0, 2.4 * (y_hi - y_lo))))
-    _regions(ax, gait, X, Y, resolution)
+    _regions(ax, gait, X, Y)
     draw_walls(ax, gait.stances[0].model(params), y_lo, y_hi)
     for seg in gait.segments:
         ax.plot(seg.path.bodies[:, 0], seg.path.bodies[:, 1], "-", color="k", lw=1.6)

@@ -285,3 +285,21 @@ def test_waypoints_through_the_library_are_feasible_where_the_fw_says():
     th = joint_angles(model, qs)
     back = np.array([q_from_joint_angles(model, t) for t in th])
     assert np.max(np.abs(wrapped_difference(back, qs))) < 1e-9
+
+
+def test_a_stance_on_holds_carries_their_coefficients_into_its_model():
+    from fws_planner.core.params import ClimberParams
+
+    base = ClimberParams.from_name("table3")
+    plain = Stance("limb1", "limb2", 0.0, 0.4, 1)          # positional, as before
+    on = Stance("limb1", "limb2", 0.0, 0.4, 1, 0.3, 0.8, hold_left=2, hold_right=7)
+    assert plain.params_for(base).mu_left == base.mu_left
+    assert on.params_for(base).mu_left == 0.3 and on.params_for(base).h == 0.4
+    assert on.model(base).key() != plain.model(base).key()   # the cache keeps them apart
+    moved = Stance("limb2", "limb3", 1.0, 1.4, 1, 0.3, 0.8, hold_left=4, hold_right=9)
+    assert moved.model(base).key() == on.model(base).key()   # translation invariance
+    assert set(on.to_dict()["left"]) == {"limb", "y", "hold", "mu"} >= set(
+        plain.to_dict()["left"])
+    assert on.to_dict()["right"] == {"limb": "limb2", "y": 0.4, "hold": 7, "mu": 0.8}
+    assert on == Stance("limb1", "limb2", 0.0, 0.4, 1, 0.3, 0.8)   # hold indices are labels
+    assert on.same_as(plain)
