@@ -153,17 +153,17 @@ def save_holds_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
     else:
         title = "\n".join(textwrap.wrap(f"no climb: {gait.reason}", 60))
     ax.set_title(title, fontsize=9)
-    handles = [
-        Patch(facecolor="#bbbbbb", alpha=0.5, label="feasible, one stance each"),
-        Patch(facecolor="#404040", alpha=0.6, label="transfer region"),
-        Line2D([], [], marker="*", color=palette.TRANSFER_STAR, mec="k", ls="", ms=11,
-               label="transfer point"),
-        Line2D([], [], color="k", lw=1.6, label="body path"),
-        Line2D([], [], marker="o", color="#bbbbbb", mec="k", ls="", ms=9,
-               label="hold stood on"),
-        Line2D([], [], marker="o", color="#bbbbbb", mec="#777777", ls="", ms=6,
-               label="other hold"),
-    ]
+    handles = [Patch(facecolor=colour, alpha=alpha, label=label) for colour, alpha, label in
+               (("#bbbbbb", 0.5, "feasible, one stance each"),
+                ("#404040", 0.6, "transfer region"))]
+    marks = (("transfer point", {"marker": "*", "color": palette.TRANSFER_STAR, "mec": "k",
+                                 "ls": "", "ms": 11}),
+             ("body path", {"color": "k", "lw": 1.6}),
+             ("hold stood on", {"marker": "o", "color": "#bbbbbb", "mec": "k", "ls": "",
+                                "ms": 9}),
+             ("other hold", {"marker": "o", "color": "#bbbbbb", "mec": "#777777", "ls": "",
+                             "ms": 6}))
+    handles += [Line2D([], [], label=label, **style) for label, style in marks]
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=2,
               fontsize=8, frameon=False)
     fig.tight_layout()
