@@ -66,7 +66,7 @@ class ClimbOptions:
     resolution : float
         Body-space raster of the transfer regions (m).
     min_margin : float
-        min(d*)/W below which a transfer costs one more step (-).
+        min(d*)/W below which a transfer costs more (-, ``SearchCosts.low_margin``).
     max_rise : float
         Largest body rise of one climb (m); a goal higher above the body is refused.
     law : TimeLaw

@@ -128,7 +128,7 @@ def plan_climb(params: ClimberParams, climb: float, depth: int = 7,
     foothold_spacing : float
         Distance between candidate foothold heights on a wall (m).
     min_margin : float
-        min(d*)/W (-) below which a transfer costs one more step.
+        min(d*)/W (-) below which a transfer costs more (``SearchCosts.low_margin``).
 
     Returns
     -------
@@ -321,7 +321,7 @@ def _check_arguments(params, climb, holds, spacing, resolution, costs, max_steps
                              "(too many waypoints)")
     if weight not in WEIGHTS:
         raise ParameterError("weight", weight, f"choose one of {', '.join(WEIGHTS)}")
-    for key in ("step", "travel", "margin", "min_margin", "inflation"):
+    for key in ("step", "travel", "margin", "min_margin", "low_margin", "inflation"):
         val = getattr(costs, key)
         least = {"step": 1e-9, "inflation": 1.0}.get(key, 0.0)
         if not isinstance(val, (int, float)) or not math.isfinite(val) or val < least:

@@ -1,7 +1,7 @@
 """Searching the stance graph: the best climb through holds, or a proof that none exists.
 
 Cost of a climb (m of body travel, or its equivalent): for every transfer, ``step`` plus
-``margin * W / d`` (d the transfer's min(d*) of the two stances, N) plus another ``step``
+``margin * W / d`` (d the transfer's min(d*) of the two stances, N) plus ``low_margin``
 when d < ``min_margin * W``; and ``travel`` times the body distance from the start to the
 first transfer point, between consecutive transfer points and from the last to the goal
 point. The search runs over nodes (label setting: the travel of a step is measured from
@@ -63,7 +63,9 @@ class SearchCosts:
     margin : float
         Cost of a transfer at min(d*) = W (m-equivalent); it grows as W / min(d*).
     min_margin : float
-        min(d*)/W below which a transfer costs one more ``step`` (-).
+        min(d*)/W (-) below which a transfer costs ``low_margin`` more.
+    low_margin : float
+        Cost added to a transfer whose min(d*)/W is below ``min_margin`` (m-equivalent).
     inflation : float
         Weight (>= 1) of A*'s heuristic: 1 gives the cheapest climb; w > 1 one that costs
         at most w times as much, found with far fewer stances looked at.
@@ -72,18 +74,19 @@ class SearchCosts:
     --------
     >>> c = SearchCosts()
     >>> round(c.transfer(150.0, 300.0), 3), round(c.transfer(30.0, 300.0), 3)
-    (0.4, 1.1)
+    (0.4, 1.4)
     """
 
     step: float = 0.3
     travel: float = 1.0
     margin: float = 0.05
     min_margin: float = 0.5
+    low_margin: float = 0.6
     inflation: float = 1.0
 
     def transfer(self, d: float, W: float) -> float:
         """Cost of a transfer whose min(d*) is ``d`` (N) for weight ``W`` (N)."""
-        extra = self.step if d < self.min_margin * W else 0.0
+        extra = self.low_margin if d < self.min_margin * W else 0.0
         return self.step + self.margin * W / d + extra
 
 

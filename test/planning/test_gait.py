@@ -96,7 +96,11 @@ def test_every_segment_is_feasible_in_its_stance(gait, params):
 
 def test_fws_are_reused_by_translation(gait, params, cache):
     heights = {(s.h, s.pose) for s in gait.stances}
-    assert gait.stats["distinct_fws"] == len(heights) < len(gait.stances)
+    assert gait.stats["distinct_fws"] == len(heights) <= len(gait.stances)
+    # translated stances share their records and transfer edges, not only their FWs
+    assert gait.stats["stance_graph"]["edges_translated"] > 0
+    assert gait.stats["stance_graph"]["records_computed"] < \
+        gait.stats["stance_graph"]["stances_touched"]
     assert Stance("limb1", "limb2", 0.0, 0.4).model(params).key() == \
         Stance("limb2", "limb3", 1.7, 2.1).model(params).key()
     again = plan_climb(params, CLIMB, depth=7, cache=cache)
