@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_enclosures import reachable_boxes
 from test_properties import robots
 
 from fws_planner.core import celltests, margin, rowbounds
@@ -85,12 +86,7 @@ def test_refine_only_decides_what_the_whole_box_left_mixed_and_helps():
 @pytest.mark.parametrize("name", ("table1", "table2", "table3"))
 def test_pair_bounds_enclose_the_row_differences(name):
     model = PlanarClimber(ClimberParams.from_name(name), pose=1)
-    rng = np.random.default_rng(2)
-    c = rng.uniform(-np.pi, np.pi, (1500, 2))
-    w = rng.uniform(0.003, 0.08, (1500, 1))
-    lo, hi = c - w, c + w
-    inside = model.reach_box(lo, hi).lo > 0
-    lo, hi = lo[inside], hi[inside]
+    lo, hi, _ = reachable_boxes(model, 1500, (0.003, 0.08), 2)
     G, _ = model.rows_box(lo, hi)
     pos, neg = G.lo > 1e-9, G.hi < -1e-9
     grad = model.ratio_gradient_box(lo, hi)

@@ -62,16 +62,21 @@ def test_dual_gradient_matches_finite_differences():
     assert np.allclose(d.grad[0], fx, atol=1e-6) and np.allclose(d.grad[1], fy, atol=1e-6)
 
 
+def reachable_boxes(model, count: int, half_widths: tuple[float, float], seed: int):
+    """Random square boxes (lo, hi) wholly inside the kinematic workspace (rad)."""
+    rng = np.random.default_rng(seed)
+    c = rng.uniform(-np.pi, np.pi, (count, 2))
+    w = rng.uniform(*half_widths, (count, 1))
+    lo, hi = c - w, c + w
+    inside = model.reach_box(lo, hi).lo > 0
+    return lo[inside], hi[inside], rng
+
+
 @pytest.mark.parametrize("name", ("table1", "table2", "table3"))
 @pytest.mark.parametrize("pose", (1, 2))
 def test_climber_row_enclosures_contain_sampled_rows(name, pose):
     model = PlanarClimber(ClimberParams.from_name(name), pose=pose)
-    rng = np.random.default_rng(1)
-    c = rng.uniform(-np.pi, np.pi, (3000, 2))
-    w = rng.uniform(0.005, 0.1, (3000, 1))
-    lo, hi = c - w, c + w
-    inside = model.reach_box(lo, hi).lo > 0
-    lo, hi = lo[inside], hi[inside]
+    lo, hi, rng = reachable_boxes(model, 3000, (0.005, 0.1), 1)
     G, R = model.rows_box(lo, hi)
     mv = model.ratio_box(lo, hi)
     q = lo[:, None, :] + rng.uniform(size=(len(lo), 20, 2)) * (hi - lo)[:, None, :]
