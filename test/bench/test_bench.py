@@ -56,7 +56,7 @@ def test_tiny_run_json_structure(tiny_report):
         "fw_distance", "fw_margin", "fw_bottleneck", "ompl_rrtconnect"}
     assert doc["planning"]["pair_count"] == 2
     assert len(doc["planning"]["pairs"]) == 4 * 2  # three FW weights and OMPL per pair
-    default = [r for r in doc["build"] if r["method"] == "default"][0]
+    default = next(r for r in doc["build"] if r["method"] == "default")
     assert 0 <= default["coverage"] <= default["coverage_bound"] <= 1  # depth 3: coarse
     assert 0 <= default["decidable_mixed_area"] <= default["unresolved_area"] + 1e-9
     assert s["brackets_hold_truth"] is True

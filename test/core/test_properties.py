@@ -33,8 +33,9 @@ def robots(draw, symmetric: bool = False):
 
 
 def agree(x: float, y: float, W: float) -> bool:
-    """Equal to 1e-6 W (or 1e-8 relative for large values); a row independent of the squeeze (e.g. h/L = mu exactly) makes a
-    route return -inf or a huge negative number: both mean 'infeasible whatever the squeeze'."""
+    """Equal to 1e-6 W (or 1e-8 relative for large values); a row independent of the
+    squeeze (e.g. h/L = mu exactly) makes a route return -inf or a huge negative number:
+    both mean 'infeasible whatever the squeeze'."""
     big = 1e6 * W
     if not (np.isfinite(x) and np.isfinite(y)) or max(abs(x), abs(y)) > big:
         x_dead, y_dead = x < -big, y < -big
