@@ -160,6 +160,7 @@ class _Search:
     entry: dict = field(default_factory=dict)
     closed: set = field(default_factory=set)
     heap: list = field(default_factory=list)
+    steps: dict = field(default_factory=dict)
     tick: int = 0
     expanded: int = 0
 
@@ -169,10 +170,12 @@ class _Search:
         if self.target is None or not self.heuristic:
             return 0.0
         c = self.costs
-        return c.inflation * (c.travel * max(0.0, self.target - y_in)
-                              + c.step * steps_needed(self.graph, sid, self.target))
+        steps = self.steps.get(sid)
+        if steps is None:
+            steps = self.steps[sid] = c.step * steps_needed(self.graph, sid, self.target)
+        return c.inflation * (c.travel * max(0.0, self.target - y_in) + steps)
 
-    def push(self, state: Any, g: float, parent: Any, at: np.ndarray | None,
+    def push(self, state: Any, g: float, parent: Any, at: tuple[float, float] | None,
              f: float) -> None:
         """Queue ``state`` (a node, a goal or a lazy step) at cost g and priority f."""
         if state in self.closed or g >= self.g.get(state, math.inf):
@@ -223,17 +226,18 @@ class _Search:
 
         A relaxed edge's point is the best of its relaxed region, an estimate of where the
         refined one will be (its margin cost is a lower bound)."""
-        graph, here = self.graph, self.entry[node]
-        W, travel_w = graph.params.W, self.costs.travel
+        graph, (hx, hy) = self.graph, self.entry[node]
+        W, travel_w, g0 = graph.params.W, self.costs.travel, self.g[node]
+        xs, res = graph.raster.xs, graph.raster.res
         for e in graph.edges_to(node, t):
-            at = graph.body(e.row, e.col)
-            g = self.g[node] + self.costs.transfer(e.d, W) + travel_w * _dist(at, here)
-            self.push(e.target, g, (node, e), at, g + self.h(e.target[0], float(at[1])))
+            x, y = float(xs[e.col]), (e.row + 0.5) * res
+            g = g0 + self.costs.transfer(e.d, W) + travel_w * math.hypot(x - hx, y - hy)
+            self.push(e.target, g, (node, e), (x, y), g + self.h(e.target[0], y))
 
     def run(self, start: Node, start_xy: np.ndarray) -> Any:
         """Pop states until a goal (returned) or none is left (None)."""
-        xy = np.asarray(start_xy, float)
-        self.push(start, 0.0, None, xy, self.h(start[0], float(xy[1])))
+        xy = (float(start_xy[0]), float(start_xy[1]))
+        self.push(start, 0.0, None, xy, self.h(start[0], xy[1]))
         while self.heap:
             _f, _t, state = heapq.heappop(self.heap)
             if state in self.closed:
