@@ -127,7 +127,9 @@ def config_dir() -> Path:
 
     here = Path(__file__).resolve().parent
     share = Path(sys.prefix) / "share" / "fws_planner" / "config"
-    candidates = [here.parents[1] / "config", share]
+    # an install space: <prefix>/lib/pythonX.Y/site-packages/fws_planner/core -> <prefix>
+    installed = [p / "share" / "fws_planner" / "config" for p in here.parents[4:5]]
+    candidates = [here.parents[1] / "config", share, *installed]
     try:  # a colcon install on a ROS machine
         from ament_index_python.packages import get_package_share_directory
 
