@@ -1,7 +1,7 @@
 """Benchmark 6, design areas with bounds: the body-space measures of ``fws sweep`` at each
-table and depth, with the bracket [feasible_area, feasible_area + unresolved_area] and the
-truth on the same raster (the raster cells whose centre is feasible pointwise), which must
-lie inside it.
+table and depth, with the bracket ``feasible_area_bounds`` = [feasible_area, feasible_area
++ the unresolved area inside the lens] and the truth on the same raster (the raster cells
+whose centre is feasible pointwise), which must lie inside it.
 
 Examples
 --------
@@ -44,10 +44,9 @@ def bench_brackets(cfg: BenchConfig) -> list[BracketRow]:
             truth = np.zeros(q.shape[0], dtype=bool)
             truth[ok] = margin.feasible(model, q[ok])
             true_area = float(truth.sum()) * bm.resolution**2
-            lo, hi = m.feasible_area, m.feasible_area + m.unresolved_area
+            lo, hi = m.feasible_area_bounds
             tol = 1e-12
-            rows.append(BracketRow(table, depth, m.feasible_area, m.unresolved_area,
-                                   m.unresolved_area / m.feasible_area if m.feasible_area
-                                   else float("inf"), true_area,
+            rows.append(BracketRow(table, depth, lo, hi - lo,
+                                   (hi - lo) / lo if lo else float("inf"), true_area,
                                    lo - tol <= true_area <= hi + tol))
     return rows

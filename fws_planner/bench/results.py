@@ -226,8 +226,8 @@ class BracketRow:
     feasible_area : float
         Proven feasible area (m^2) of the body-space raster (``fws sweep``'s).
     unresolved_area : float
-        Area (m^2) of raster cells in mixed leaves: the truth lies in
-        [feasible_area, feasible_area + unresolved_area].
+        Area (m^2) of the raster cells inside the lens that lie in mixed leaves: the truth
+        lies in [feasible_area, feasible_area + unresolved_area].
     bracket_ratio : float
         unresolved_area / feasible_area (-).
     true_area : float

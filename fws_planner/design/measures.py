@@ -23,8 +23,10 @@ Measures (all in body space, one branch of the left limb)
 
 * ``feasible_area`` (m^2): raster cells whose leaf is feasible (a sound lower bound on the
   true feasible area at this depth: mixed leaves are counted in ``unresolved_area``, and
-  ``feasible_area_bounds`` = [feasible_area, feasible_area + unresolved_area] brackets the
-  truth on the raster; ``feasible_fraction_bounds`` the same over the lens);
+  ``feasible_area_bounds`` = [feasible_area, feasible_area + unresolved_lens_area] brackets
+  the truth on the raster, ``unresolved_lens_area`` being the unresolved cells inside the
+  lens, where alone a cell can be feasible; ``feasible_fraction_bounds`` the same over the
+  lens);
 * ``reachable_area`` (m^2): the lens both limbs can reach, |X - C_L| and |X - C_R| in
   [|a - b|, a + b], evaluated exactly at the raster cell centres;
 * ``feasible_fraction`` = feasible_area / reachable_area;
@@ -188,6 +190,9 @@ class DesignMeasures:
     vertical_reach: largest height difference (m) inside one connected feasible region.
     resolution: raster cell size (m).
     elbow: the left limb's branch, ``"down"`` or ``"up"``.
+    unresolved_lens_area: the part of ``unresolved_area`` inside the lens (m^2): only
+        there can a cell be feasible (the cells of a mixed leaf outside the lens are out
+        of reach), so it is what the bracket adds above the proven area.
     """
 
     feasible_area: float
@@ -200,12 +205,16 @@ class DesignMeasures:
     vertical_reach: float
     resolution: float
     elbow: str
+    unresolved_lens_area: float | None = None
 
     @property
     def feasible_area_bounds(self) -> tuple[float, float]:
         """The bracket of the true feasible area (m^2): every feasible raster cell is proven,
-        and the cells of mixed leaves are all that could still be feasible."""
-        return self.feasible_area, self.feasible_area + self.unresolved_area
+        and the cells of mixed leaves inside the lens are all that could still be feasible
+        (``unresolved_area`` where the lens part is not known)."""
+        extra = (self.unresolved_area if self.unresolved_lens_area is None
+                 else self.unresolved_lens_area)
+        return self.feasible_area, self.feasible_area + extra
 
     @property
     def feasible_fraction_bounds(self) -> tuple[float, float]:
@@ -229,6 +238,7 @@ class DesignMeasures:
             "small_components": self.small_components,
             "resolution": self.resolution,
             "elbow": self.elbow,
+            "unresolved_lens_area": self.unresolved_lens_area,
             "feasible_area_bounds": list(self.feasible_area_bounds),
             "feasible_fraction_bounds": list(self.feasible_fraction_bounds),
         }
@@ -314,6 +324,7 @@ def measure(fw: ForceWorkspace, resolution: float | None = None, elbow: str = "d
         reachable_area=reachable,
         feasible_fraction=feasible / reachable if reachable > 0 else 0.0,
         unresolved_area=float((bm.category == UNRESOLVED).sum()) * cell,
+        unresolved_lens_area=float(((bm.category == UNRESOLVED) & lens).sum()) * cell,
         obstacles=obstacles,
         components=big,
         small_components=int(n_comp) - big,
@@ -342,12 +353,14 @@ def measure_reference(fw: ForceWorkspace, resolution: float | None = None, elbow
     category: dict[tuple[int, int], str] = {}
     names = dict.fromkeys(obstacle_names(fw.model), 0.0)
     lens = 0
+    in_lens: set[tuple[int, int]] = set()
     lo_r, hi_r = abs(p.a - p.b), p.a + p.b
     for iy, y in enumerate(coords):
         for ix, x in enumerate(coords):
             d1, d2 = math.hypot(x, y), math.hypot(x - p.L, y - p.h)
             if lo_r <= d1 <= hi_r and lo_r <= d2 <= hi_r:
                 lens += 1
+                in_lens.add((iy, ix))
             q = fw.model.ik_body(np.array([x, y]), elbow=elbow)
             if not np.all(np.isfinite(q)):
                 continue
@@ -395,6 +408,8 @@ def measure_reference(fw: ForceWorkspace, resolution: float | None = None, elbow
         reachable_area=reachable,
         feasible_fraction=feasible / reachable if reachable > 0 else 0.0,
         unresolved_area=sum(1 for c in category.values() if c == "mixed") * cell,
+        unresolved_lens_area=sum(1 for k, c in category.items()
+                                 if c == "mixed" and k in in_lens) * cell,
         obstacles=names,
         components=components,
         small_components=small,

@@ -232,7 +232,7 @@ def evaluate_point(task: Mapping[str, Any]) -> dict[str, Any]:
     >>> sorted(pt)[:4]
     ['components', 'elbow', 'feasible_area', 'feasible_area_bounds']
     >>> lo, hi = pt["feasible_area_bounds"]
-    >>> lo == pt["feasible_area"] and hi == lo + pt["unresolved_area"]
+    >>> lo == pt["feasible_area"] and hi == lo + pt["unresolved_lens_area"]
     True
     """
     t0 = time.perf_counter()

@@ -181,7 +181,8 @@ def test_vectorised_measures_equal_the_cell_by_cell_reference(fw6, elbow, connec
     assert fast.components == ref.components
     assert fast.small_components == ref.small_components
     assert fast.vertical_reach == ref.vertical_reach
-    for f in ("feasible_area", "reachable_area", "feasible_fraction", "unresolved_area"):
+    for f in ("feasible_area", "reachable_area", "feasible_fraction", "unresolved_area",
+              "unresolved_lens_area"):
         assert getattr(fast, f) == pytest.approx(getattr(ref, f), rel=1e-12)
     assert fast.obstacles.keys() == ref.obstacles.keys()
     for k in fast.obstacles:
@@ -315,9 +316,9 @@ def test_the_bracket_holds_the_truth_on_the_same_raster(name):
     truth[ok] = margin.feasible(model, q[ok])
     area = truth.sum() * bm.resolution**2
     lo, hi = m.feasible_area_bounds
-    assert lo <= area <= hi and lo < hi
+    assert lo <= area <= hi and lo < hi <= lo + m.unresolved_area
     f_lo, f_hi = m.feasible_fraction_bounds
-    assert f_lo == pytest.approx(m.feasible_fraction) and f_hi > f_lo
+    assert f_lo == pytest.approx(m.feasible_fraction) and f_lo < f_hi <= 1.0
     assert m.to_dict()["feasible_area_bounds"] == [lo, hi]
 
 
