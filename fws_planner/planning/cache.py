@@ -70,6 +70,73 @@ ARRAYS = {
 }
 
 
+#: Default memory budget (bytes) of the data a cache keeps for its models beside the FWs
+#: (the stance records of climbs through holds: about 110 MB for a 3 m climb past 40 holds).
+DEFAULT_MEMO_BYTES = 128 << 20
+
+
+class SizedMemo:
+    """A thread-safe LRU store bounded by the memory of its values (numpy arrays counted
+    by their bytes): the least recently used entries go once ``budget`` bytes are passed.
+
+    Examples
+    --------
+    >>> m = SizedMemo(budget=10_000)
+    >>> _ = m.put("a", np.zeros(1000)); _ = m.put("b", np.zeros(1000))   # 8 kB each
+    >>> m.get("a") is None, m.get("b").shape
+    (True, (1000,))
+    """
+
+    def __init__(self, budget: int = DEFAULT_MEMO_BYTES) -> None:
+        self.budget = int(budget)
+        self.nbytes = 0
+        self._items: OrderedDict[Any, tuple[Any, int]] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._items
+
+    def get(self, key: Any, default: Any = None) -> Any:
+        """The value of ``key`` (now the most recently used), or ``default``."""
+        with self._lock:
+            item = self._items.get(key)
+            if item is None:
+                return default
+            self._items.move_to_end(key)
+            return item[0]
+
+    def put(self, key: Any, value: Any) -> Any:
+        """Store ``value`` under ``key``, evicting the least recently used past the budget;
+        returns ``value``."""
+        size = _nbytes(value)
+        with self._lock:
+            old = self._items.pop(key, None)
+            if old is not None:
+                self.nbytes -= old[1]
+            self._items[key] = (value, size)
+            self.nbytes += size
+            while self.nbytes > self.budget and len(self._items) > 1:
+                _, (_, gone) = self._items.popitem(last=False)
+                self.nbytes -= gone
+        return value
+
+
+def _nbytes(value: Any) -> int:
+    """Approximate memory (bytes) of a value: its numpy arrays (also as fields of a
+    dataclass or items of a list / tuple), plus a small fixed cost."""
+    if isinstance(value, np.ndarray):
+        return value.nbytes + 112
+    if isinstance(value, (list, tuple)):
+        return 64 + sum(_nbytes(v) for v in value)
+    fields = getattr(value, "__dataclass_fields__", None)
+    if fields:
+        return 64 + sum(_nbytes(getattr(value, f)) for f in fields)
+    return 64
+
+
 @dataclass(frozen=True)
 class DiskUsage:
     """How full the disk layer is.
@@ -149,6 +216,9 @@ class FwCache:
     max_file_bytes : int
         A disk file that would decompress to more than this (bytes) is refused before
         any of it is read.
+    memo_bytes : int
+        Memory budget (bytes) of :attr:`memo`, the data kept for the cache's models beside
+        the FWs (stance records of climbs through holds); least recently used first out.
 
     Raises
     ------
@@ -168,15 +238,17 @@ class FwCache:
     def __init__(self, capacity: int = 8, directory: str | Path | None = None,
                  max_disk_files: int = DEFAULT_MAX_DISK_FILES,
                  max_disk_bytes: int = DEFAULT_MAX_DISK_BYTES,
-                 max_file_bytes: int = DEFAULT_MAX_FILE_BYTES) -> None:
+                 max_file_bytes: int = DEFAULT_MAX_FILE_BYTES,
+                 memo_bytes: int = DEFAULT_MEMO_BYTES) -> None:
         for key, value in (("capacity", capacity), ("max_disk_files", max_disk_files),
                            ("max_disk_bytes", max_disk_bytes),
-                           ("max_file_bytes", max_file_bytes)):
+                           ("max_file_bytes", max_file_bytes), ("memo_bytes", memo_bytes)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ParameterError(key, value, "must be an integer >= 1")
         self.capacity = capacity
         self.max_disk_files, self.max_disk_bytes = max_disk_files, max_disk_bytes
         self.max_file_bytes = max_file_bytes
+        self.memo = SizedMemo(memo_bytes)
         self._evicted = 0
         self.directory = Path(directory) if directory is not None else None
         if self.directory is not None:

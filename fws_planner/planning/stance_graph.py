@@ -37,7 +37,6 @@ Example (not run: it builds FWs)::
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -63,8 +62,6 @@ MAX_RASTER = 400_000
 MAX_STANCES = 200_000
 #: Poses of a right limb newly placed.
 POSES = (1, 2)
-#: Records kept per FW cache (pointwise d* on the raster, shared by translation).
-_MEMOS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 StanceId = tuple[int, int, int]
 Node = tuple[StanceId, int]
@@ -103,25 +100,6 @@ def stance_params(params: ClimberParams, holds: HoldSet, sid: StanceId) -> Climb
     il, ir, _pose = sid
     return replace(params, h=round(float(holds.y[ir] - holds.y[il]), 9),
                    mu_left=float(holds.mu[il]), mu_right=float(holds.mu[ir]))
-
-
-class _Memo(dict):
-    """Records and translated edges kept with one FW cache (bounded: emptied when full)."""
-
-    LIMIT = 200_000
-
-    def put(self, key: Any, value: Any) -> Any:
-        if len(self) >= self.LIMIT:
-            self.clear()
-        self[key] = value
-        return value
-
-
-def _memo(cache: FwCache) -> _Memo:
-    memo = _MEMOS.get(cache)
-    if memo is None:
-        memo = _MEMOS.setdefault(cache, _Memo())
-    return memo
 
 
 @dataclass(frozen=True)
@@ -180,7 +158,7 @@ class StanceGraph:
         if self.n_stances > MAX_STANCES:
             raise ParameterError("holds", len(holds), f"give {self.n_stances} stances within "
                                  f"reach, more than the limit of {MAX_STANCES}")
-        self._memo = _memo(self.cache)
+        self._memo = self.cache.memo  # records and translated edges, kept with the cache
         self._params_key = params.key()
         self._records: dict[StanceId, tuple[int, float, str, Record]] = {}
         self._labels: dict[StanceId, np.ndarray] = {}

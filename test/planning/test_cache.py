@@ -269,3 +269,15 @@ def test_a_file_that_would_decompress_past_the_limit_is_refused_unread(tmp_path,
 def test_disk_bounds_must_be_positive_integers(tmp_path, key, value):
     with pytest.raises(ParameterError, match=key):
         FwCache(directory=tmp_path, **{key: value})
+
+
+def test_the_climb_memo_stays_within_its_budget_and_the_climb_still_succeeds():
+    from fws_planner import plan_climb
+
+    params = ClimberParams.from_name("table3")
+    small = FwCache(capacity=16, memo_bytes=2 << 20)
+    roomy = FwCache(capacity=16)
+    a = plan_climb(params, climb=0.5, depth=6, cache=small)
+    b = plan_climb(params, climb=0.5, depth=6, cache=roomy)
+    assert 0 < small.memo.nbytes <= 2 << 20 < roomy.memo.nbytes
+    assert a.to_dict() == b.to_dict()       # a smaller memo recomputes, never changes the answer
