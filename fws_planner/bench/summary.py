@@ -155,14 +155,18 @@ def _bracket_summary(brackets: Sequence[BracketRow]) -> dict[str, Any]:
 def _versus(by: dict[tuple[int, str], PairResult], pairs: Sequence[int], method: str,
             other: str) -> dict[str, int]:
     """How ``method``'s min d* compares with ``other``'s on ``pairs`` (both solved)."""
-    out = {"larger": 0, "tied": 0, "smaller": 0}
+    from fws_planner.planning.route import BOTTLENECK_SLACK
+
+    out = {"larger": 0, "tied": 0, "within_slack": 0, "smaller": 0}
     for k in pairs:
         a, b = by.get((k, method)), by[(k, other)]
         if a is None or not a.success:
             continue
         tol = 1e-6 * max(1.0, abs(b.min_d_star))
         key = ("larger" if a.min_d_star > b.min_d_star + tol else
-               "tied" if a.min_d_star >= b.min_d_star - tol else "smaller")
+               "tied" if a.min_d_star >= b.min_d_star - tol else
+               "within_slack" if a.min_d_star >= (1 - BOTTLENECK_SLACK) * b.min_d_star
+               else "smaller")
         out[key] += 1
     return out
 
@@ -244,9 +248,11 @@ def quality_targets(summary: dict[str, Any]) -> list[Target]:
                           all(x <= 1.10 for x in (worst, ab) if x is not None)))
     vs = summary.get("bottleneck_vs_ompl")
     if vs and sum(vs.values()):
+        below = vs["smaller"] + vs.get("within_slack", 0)
         out.append(Target("bottleneck_min_d_star_vs_ompl", ">= OMPL's on every pair both solve",
-                          f"larger {vs['larger']}, tied {vs['tied']}, smaller {vs['smaller']}",
-                          vs["smaller"] == 0))
+                          f"larger {vs['larger']}, tied {vs['tied']}, smaller {below} (of which "
+                          f"{vs.get('within_slack', 0)} within the weight's own 1 % slack)",
+                          below == 0))
     wm = summary.get("bottleneck_vs_maximin_min")
     if wm is not None:
         out.append(Target("bottleneck_vs_grid_maximin", ">= 0.97x", f"{wm:.3f}x (worst pair)",

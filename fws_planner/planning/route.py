@@ -9,9 +9,8 @@
 * ``bottleneck``: the widest path on a fine grid one level finer
   (:data:`~fws_planner.planning.finegrid.BOTTLENECK_LEVEL`; the largest smallest d*,
   from the maximum spanning tree), then the shortest grid path among the nodes whose d*
-  is at least ``1 - BOTTLENECK_SLACK`` of it (start and goal always admitted); when an
-  endpoint is narrower than that, at least the endpoint's d* (no stretch dips below the
-  narrowest place the path must pass anyway).
+  is at least ``1 - BOTTLENECK_SLACK`` of it, the endpoints' own d* included (start and
+  goal always admitted).
 
 Each route starts and ends at the given points inside feasible leaves; a grid route joins
 them to a grid point near them by a certified segment.
@@ -146,9 +145,9 @@ def grid_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, weight: 
         raise no_connection(fw)
     links = segment_costs(fw.model, np.stack([start, t_img]), np.stack([s_img, goal]),
                           Objective("bottleneck", step=step))[1]
-    # the slack only where the grid's own bottleneck binds: when an endpoint (or its attach
-    # or join segment) is the narrowest place anyway, no stretch may dip below it
-    floor = min(end_floor, float(links.min()), (1.0 - BOTTLENECK_SLACK) * widest)
+    # within 1 % of the best the path can keep, ends included (an endpoint narrower than
+    # the grid's bottleneck sets it; the path may then dip 1 % below the endpoint's d*)
+    floor = (1.0 - BOTTLENECK_SLACK) * min(widest, end_floor, float(links.min()))
     allowed = grid.d_star >= floor
     allowed[[s, t]] = True
     _, pred = dijkstra(grid.matrix("distance", allowed=allowed), directed=False, indices=s,
