@@ -34,9 +34,19 @@ fws_planner:
     joint_speed: 0.5
     transfer_duration: 1.0
     diagnostics_period: 1.0
+    # a stance is left when a contact moves more than stance_tolerance + stance_hysteresis
+    # (m) from the held one; a reading within stance_tolerance of a recently held stance
+    # returns to it (sensor noise builds no new FW); loads likewise (N, N m)
+    stance_tolerance: 0.001
+    stance_hysteresis: 0.0005
+    load_tolerance_force: 0.5
+    load_tolerance_moment: 0.05
     cache:
       capacity: 16
       directory: ~/.cache/fws_planner
+      max_files: 256          # disk files kept (least recently used removed past it)
+      max_bytes: 1073741824   # bytes kept on disk (1 GiB)
+      max_file_bytes: 268435456  # a file that would decompress past this is ignored
     climb:
       depth: 0              # 0: the same depth as above
       foothold_spacing: 0.05

@@ -24,9 +24,17 @@ import math
 from collections.abc import Sequence
 from dataclasses import replace
 
+from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import InputError, ParameterError
-from fws_planner.planning.stance import Q_NAMES, WORLD, JointReading, Stance, parse_chart
+from fws_planner.planning.stance import (
+    Q_NAMES,
+    WORLD,
+    JointReading,
+    Stance,
+    parse_chart,
+    q_from_reading,
+)
 
 #: Largest |height| of a contact in world (m) the node accepts.
 MAX_HEIGHT = 1e6
@@ -105,6 +113,40 @@ def check_joint_names(reading: JointReading, limbs: Sequence[str]) -> None:
                          f"chart 'stance/<left>-<right>' of the limbs {list(limbs)}")
 
 
+def check_loop(reading: JointReading, stance: Stance | None, robot: ClimberParams,
+               tolerance: float) -> None:
+    """InputError for a joint state whose angles of the stance's three joints do not close
+    the loop between its contacts within ``tolerance`` (m) in either pose of the right limb
+    (a reading that does not name those joints, or gives q1, q2, is not checked here).
+
+    Parameters
+    ----------
+    reading : JointReading
+        The joint state (angles in rad).
+    stance : Stance or None
+        The stance held (None: nothing to check against).
+    robot : ClimberParams
+        The robot (link lengths, m).
+    tolerance : float
+        ``loop_tolerance`` (m).
+    """
+    if stance is None or not all(n in reading.names for n in stance.joint_names):
+        return
+    params = stance.params_for(robot)
+    errors: list[str] = []
+    for pose in (1, 2):
+        try:
+            q_from_reading(reading, stance, PlanarClimber(params, pose=pose), tolerance)
+            return
+        except InputError as exc:
+            errors.append(str(exc))
+    loop = [e for e in errors if "close the loop" in e]
+    th = [round(reading.value(n), 4) for n in stance.joint_names]
+    why = loop[0] if loop else f"joint angles {th} fit neither pose of the right limb"
+    raise InputError(f"{why} of {stance.chart} (loop_tolerance = {tolerance:g} m); "
+                     "keeping the last good joint state")
+
+
 def normalise_load(load: Load | None, W: float) -> Load | None:
     """None when ``load`` is the weight (0, -W, 0) (N, N, N m): the same FW, the same key."""
     if load is None:
@@ -139,6 +181,53 @@ def same_load(a: Load | None, b: Load | None) -> bool:
     if a is None or b is None:
         return a is None and b is None
     return all(abs(x - y) <= 1e-9 * max(1.0, abs(x), abs(y)) for x, y in zip(a, b))
+
+
+def near_load(a: Load | None, b: Load | None, W: float, force: float, moment: float) -> bool:
+    """``a`` within ``force`` (N) of ``b`` in Fx and Fy and within ``moment`` (N m) in Mz
+    (None is the weight (0, -W, 0)): the same load, so sensor noise builds no new FW.
+
+    Examples
+    --------
+    >>> near_load((0.1, -37.6, 0.0), None, 37.81, 0.5, 0.05)
+    True
+    >>> near_load((0.0, -30.0, 0.0), None, 37.81, 0.5, 0.05)
+    False
+    """
+    wa = (0.0, -W, 0.0) if a is None else a
+    wb = (0.0, -W, 0.0) if b is None else b
+    if force == 0.0 and moment == 0.0:
+        return same_load(a, b)
+    return (abs(wa[0] - wb[0]) <= force and abs(wa[1] - wb[1]) <= force
+            and abs(wa[2] - wb[2]) <= moment)
+
+
+def held_stance(reading: Stance, held: Stance | None, recent: Sequence[Stance],
+                tolerance: float, hysteresis: float) -> Stance:
+    """The stance to hold for a stance ``reading`` (heights in m): ``held`` while every
+    contact is within ``tolerance + hysteresis`` of it; else the most recent of ``recent``
+    within ``tolerance`` of the reading (the same object: its FW is the one cached); else
+    the reading itself. Leaving a stance takes more than returning to one, so contacts
+    jittering about a boundary do not flap between stances.
+
+    Examples
+    --------
+    >>> a = Stance("l", "r", 0.0, 0.0); b = Stance("l", "r", 0.0012, 0.0)
+    >>> held_stance(b, a, [a], 1e-3, 5e-4) is a
+    True
+    >>> c = held_stance(Stance("l", "r", 0.002, 0.0), a, [a], 1e-3, 5e-4); c.y_left
+    0.002
+    >>> held_stance(Stance("l", "r", 0.0008, 0.0), c, [a, c], 1e-3, 5e-4) is c
+    True
+    >>> held_stance(Stance("l", "r", 0.0005, 0.0), c, [a, c], 1e-3, 1e-4) is a
+    True
+    """
+    if reading.same_as(held, tolerance + hysteresis):
+        return held  # type: ignore[return-value]
+    for s in reversed(recent):
+        if reading.same_as(s, tolerance):
+            return s
+    return reading
 
 
 def load_text(load: Load | None, W: float) -> str:

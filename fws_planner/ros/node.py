@@ -61,13 +61,16 @@ from fws_planner.planning.stance import (
 from fws_planner.ros.inputs import (
     check_joint_names,
     check_load,
+    check_loop,
     check_stance_geometry,
+    held_stance,
     load_text,
+    near_load,
     normalise_load,
     same_load,
     stance_key,
 )
-from fws_planner.ros.runtime import guarded, latched, reliable, spin_main
+from fws_planner.ros.runtime import guarded, latched, leave_promptly, reliable, spin_main
 from fws_planner.ros.services import PlanServices
 from fws_planner.ros.settings import (
     NODE_DEFAULTS,
@@ -76,7 +79,15 @@ from fws_planner.ros.settings import (
     node_descriptor,
     settings_from,
 )
-from fws_planner.ros.worker import Active, Builder, Job, build_active, make_cache, stats_dict
+from fws_planner.ros.worker import (
+    Active,
+    Builder,
+    Job,
+    build_active,
+    cache_of,
+    disk_dict,
+    stats_dict,
+)
 from msg_adapters.contacts import contacts_from_msg
 from msg_adapters.diagnostics import ERROR, OK, WARN, Diagnostic, diagnostics_to_msg
 from msg_adapters.grid import occupancy_to_msg
@@ -92,6 +103,8 @@ EXECUTOR_THREADS = 12
 MAX_WAITING = EXECUTOR_THREADS - 2
 #: Depth of each service's request queue.
 SERVICE_QUEUE = 1000
+#: Stances recently held, that a reading within ``stance_tolerance`` returns to.
+RECENT_STANCES = 8
 
 
 class PlannerNode(PlanServices, Node):
@@ -101,9 +114,11 @@ class PlannerNode(PlanServices, Node):
         super().__init__(NODE_NAME, **kwargs)
         declare_parameters(self, NODE_NAME, NODE_DEFAULTS, node_descriptor)
         self.settings = settings_from(self._values())
-        self._cache = make_cache(self.settings.cache_capacity, self.settings.cache_directory)
+        self._cache = cache_of(self.settings)
         self._cv = threading.Condition()
+        self._count_lock = threading.Lock()
         self._stance: Stance | None = None
+        self._recent: list[Stance] = []
         self._load: tuple[float, float, float] | None = None
         self._good_load: tuple[float, float, float] | None = None
         self._joint: JointReading | None = None
@@ -180,9 +195,8 @@ class PlannerNode(PlanServices, Node):
             new = settings_from(self._values())
             self.settings = new
             names = ", ".join(p.name for p in params)
-            if (new.cache_capacity, new.cache_directory) != (old.cache_capacity,
-                                                             old.cache_directory):
-                self._cache = make_cache(new.cache_capacity, new.cache_directory)
+            if new.cache_key != old.cache_key:
+                self._cache = cache_of(new)
             if new.robot.key() != old.robot.key():
                 self._cache.invalidate()
                 self.say("info", f"robot parameters changed ({names}): FW cache invalidated")
@@ -219,13 +233,22 @@ class PlannerNode(PlanServices, Node):
         tag = f" ({reason})" if reason else ""
         line = f"{what} refused{tag}: {exc}"
         self.last_failure = line
-        key = "plans_refused" if what.startswith("plan") else "inputs_refused"
-        self.counters[key] += 1
+        self.count("plans_refused" if what.startswith("plan") else "inputs_refused")
         self.say("warn", line)
+
+    def count(self, key: str, n: int = 1) -> None:
+        """Add ``n`` to the counter ``key`` (under a lock: service threads count at once)."""
+        with self._count_lock:
+            self.counters[key] += n
+
+    def counts(self) -> dict[str, int]:
+        """A consistent copy of the counters."""
+        with self._count_lock:
+            return dict(self.counters)
 
     def bug(self, what: str, exc: BaseException) -> None:
         """Report an unexpected exception (with its traceback in the log), and count it."""
-        self.counters["bugs"] += 1
+        self.count("bugs")
         self.last_failure = f"{what}: internal error {type(exc).__name__}: {exc}"
         try:
             self.get_logger().error("".join(traceback.format_exception(exc)).rstrip())
@@ -236,13 +259,21 @@ class PlannerNode(PlanServices, Node):
 
     def publish(self, pub: Any, make: Callable[[], Any]) -> None:
         """Publish ``make()`` unless the node is closing (builder thread, shutdown)."""
-        if self._closing:
+        if self.closing:
             return
         try:
             pub.publish(make())
         except Exception as exc:
-            if not self._closing:
+            if not self.closing:  # SIGINT shuts the context down before close() runs
                 self.bug(f"publishing on {pub.topic_name}", exc)
+
+    @property
+    def closing(self) -> bool:
+        """Whether the node is shutting down (closed, or its context shut down)."""
+        try:
+            return self._closing or not self.context.ok()
+        except Exception:
+            return True
 
     def diagnostics(self) -> list[Diagnostic]:
         """The node's /diagnostics status: counters, cache statistics, build state."""
@@ -250,9 +281,11 @@ class PlannerNode(PlanServices, Node):
             active, stance, gen = self._active, self._stance, self._generation
             building = self._builder.busy or (stance is not None and (
                 active is None or active.job.generation != gen))
-        values = {k: str(v) for k, v in self.counters.items()}
+        counts = self.counts()
+        values = {k: str(v) for k, v in counts.items()}
         values.update({f"fw_cache.{k}": str(v)
                        for k, v in stats_dict(self._cache.stats).items()})
+        values.update(disk_dict(self._cache))
         values["last_build_seconds"] = f"{self.last_build_seconds:.4f}"
         values["stance"] = stance.chart if stance else ""
         values["generation"] = str(gen)
@@ -261,7 +294,7 @@ class PlannerNode(PlanServices, Node):
         if active is not None:
             values["feasible_cells"] = str(active.feasible)
         level = OK if active is not None else WARN
-        if self.last_failure and self.counters["bugs"]:
+        if self.last_failure and counts["bugs"]:
             level = ERROR
         message = ("building" if building else "ready" if active else "waiting for a stance")
         return [Diagnostic(f"{NODE_NAME}: force workspace", level, message, values,
@@ -290,9 +323,14 @@ class PlannerNode(PlanServices, Node):
         stance = derive_stance(contacts, s.limbs, s.robot.L, s.wall_tolerance, previous)
         check_stance_geometry(stance, s.robot)
         with self._cv:
-            if stance.same_as(self._stance):
+            stance = held_stance(stance, self._stance, self._recent, s.stance_tolerance,
+                                 s.stance_hysteresis)
+            if stance is self._stance:
                 return
             self._stance = stance
+            if stance in self._recent:
+                self._recent.remove(stance)
+            self._recent = [*self._recent, stance][-RECENT_STANCES:]
             self._pose = self._climb_poses.get(stance_key(stance), self.settings.pose)
             self._request_build_locked(
                 f"stance {stance.chart} ({stance.left} at y={stance.y_left:.4f} m, "
@@ -304,8 +342,9 @@ class PlannerNode(PlanServices, Node):
         W = self.settings.robot.W
         load = normalise_load(load_from_msg(msg), W)
         check_load(load, self.settings.robot)
+        s = self.settings
         with self._cv:
-            if same_load(load, self._load):
+            if near_load(load, self._load, W, s.load_tolerance_force, s.load_tolerance_moment):
                 return
             self._load = load
             if self._stance is None:  # checked by the first stance's FW
@@ -319,6 +358,9 @@ class PlannerNode(PlanServices, Node):
         right limb in the other pose rebuilds the FW in that pose."""
         reading = joint_state_from_msg(msg)
         check_joint_names(reading, self.settings.limbs)
+        with self._cv:
+            held = self._stance
+        check_loop(reading, held, self.settings.robot, self.settings.loop_tolerance)
         with self._cv:
             self._joint = reading
             self._cv.notify_all()
@@ -365,7 +407,7 @@ class PlannerNode(PlanServices, Node):
     def _refuse_load_locked(self, job: Job, note: str) -> None:
         """Report that ``job``'s load leaves nothing feasible (the caller holds ``_cv``)."""
         W = job.settings.robot.W
-        self.counters["inputs_refused"] += 1
+        self.count("inputs_refused")
         self.last_failure = (f"load {load_text(job.load, W)} makes every "
                              f"configuration of {job.stance.chart} infeasible")
         self.say("warn", f"load refused: {self.last_failure}{note}")
@@ -375,12 +417,12 @@ class PlannerNode(PlanServices, Node):
         (then the last good load is restored and built)."""
         job = active.job
         with self._cv:
-            self.counters["builds"] += 1
-            self.counters["cache_hits" if active.hit else "cache_misses"] += 1
+            self.count("builds")
+            self.count("cache_hits" if active.hit else "cache_misses")
             self.last_build_seconds = active.seconds
             bad_load = active.feasible == 0 and not same_load(job.load, self._good_load)
             if job.generation != self._generation or self._closing:
-                self.counters["stale_dropped"] += 1
+                self.count("stale_dropped")
                 self.say("info", f"stale FW build for {job.stance.chart} dropped (a newer "
                                  "stance, load or parameter arrived)")
                 if bad_load:  # superseded, but say what it showed
@@ -483,7 +525,8 @@ class PlannerNode(PlanServices, Node):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the node until SIGINT or SIGTERM; the exit status."""
-    return spin_main(PlannerNode, argv, threads=EXECUTOR_THREADS)
+    code = spin_main(PlannerNode, argv, threads=EXECUTOR_THREADS)
+    return leave_promptly(code, what=NODE_NAME)  # a plan in a service thread is abandoned
 
 
 if __name__ == "__main__":

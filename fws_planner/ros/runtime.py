@@ -10,8 +10,12 @@ destroys the node before rclpy shuts down.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import os
 import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -60,6 +64,37 @@ def guarded(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
         return wrapper
 
     return deco
+
+
+def leave_promptly(code: int, grace: float = 1.0, what: str = "fws_planner") -> int:
+    """``code``, once the process's other non-daemon threads are done; if some are still
+    busy after ``grace`` s (a service thread in the middle of a long plan: the executor's
+    workers are joined at exit, which could take a minute), one line on stderr and
+    ``os._exit(code)`` at once. Call it after :func:`spin_main` has shut everything down.
+
+    Parameters
+    ----------
+    code : int
+        The exit status.
+    grace : float
+        Seconds the other threads get to finish (s).
+    what : str
+        The process's name in the line.
+    """
+    me = threading.current_thread()
+    deadline = time.monotonic() + grace
+    for t in threading.enumerate():
+        if t is not me and not t.daemon:
+            t.join(max(0.0, deadline - time.monotonic()))
+    busy = [t for t in threading.enumerate() if t is not me and not t.daemon and t.is_alive()]
+    if not busy:
+        return code
+    print(f"{what}: {len(busy)} request(s) still being planned at shutdown: abandoned",
+          file=sys.stderr)
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+        sys.stderr.flush()
+    os._exit(code)
 
 
 def spin_main(make_node: Callable[[], Node], argv: Sequence[str] | None = None,

@@ -20,7 +20,8 @@ import numpy as np
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetMap, GetPlan
 
-from fws_planner.exceptions import FwsError, InputError
+from fws_planner.core import margin
+from fws_planner.exceptions import FwsError, InputError, PlanningError
 from fws_planner.planning import planner
 from fws_planner.planning.chart_path import (
     ChartPath,
@@ -45,6 +46,10 @@ from msg_adapters.trajectory import trajectory_to_msg
 
 #: Stances whose climb-chosen pose the node remembers (the oldest are forgotten first).
 CLIMB_POSES = 256
+#: Times a request is planned again when the stance or load changed while it was planned.
+REPLANS = 2
+#: Configurations of each climb segment whose d* is checked again by the LP route.
+LP_SAMPLES = 5
 
 
 class VerificationError(Exception):
@@ -74,28 +79,53 @@ class PlanServices:
             self.bug("get_force_workspace", exc)
         return resp
 
-    def _serve(self, what: str, fn: Callable[[PlanRequest], ChartPath],
+    def _serve(self, what: str, fn: Callable[[PlanRequest, Active], ChartPath],
                req: GetPlan.Request, resp: GetPlan.Response) -> GetPlan.Response:
         """Answer a GetPlan request with ``fn``'s plan, published; an empty plan on failure."""
         resp.plan = Path()
         resp.plan.header = self._header()
         try:
             request = plan_request_from_msg(req)
-            cp = fn(request)
+            cp = self._plan_held(what, fn, request)
             resp.plan = chart_path_to_msg(cp, self._header())
-            self._publish_plan(cp)
-            self.counters["plans_served"] += 1
+            self.count("plans_served")
             self.say("info", f"{what}: {len(cp)} waypoints in {' -> '.join(cp.charts)}, body "
                              f"travel {cp.length_body:.3f} m, min d* {cp.min_d_star:.3g} N, "
                              f"{len(cp.transfers())} transfers, {cp.duration:.2f} s")
         except FwsError as exc:
             self.refuse(what, exc)
         except Exception as exc:  # VerificationError included: a bug, never sent
-            self.counters["plans_refused"] += 1
-            self.bug(what, exc)
             resp.plan = Path()
             resp.plan.header = self._header()
+            if self.closing:  # the node shut down under the request: not a bug
+                self.refuse(what, PlanningError("the node is shutting down", "shutdown"))
+                return resp
+            self.count("plans_refused")
+            self.bug(what, exc)
         return resp
+
+    def _plan_held(self, what: str, fn: Callable[[PlanRequest, Active], ChartPath],
+                   request: PlanRequest) -> ChartPath:
+        """``fn``'s plan on the current FW, published only if the stance, load and pose it
+        was planned for still hold when it is done (checked and published under the node's
+        lock, so no new stance slips in between); planned again on the new FW up to
+        :data:`REPLANS` times, else PlanningError ``(stance_changed)``."""
+        for _ in range(REPLANS + 1):
+            active = self.wait_active()
+            cp = fn(request, active)
+            with self._cv:
+                if self._closing:
+                    raise PlanningError("the node is shutting down; nothing sent", "shutdown")
+                if self._active is active:
+                    self._publish_plan(cp)
+                    return cp
+                now = self._stance.chart if self._stance is not None else "none"
+            self.say("info", f"{what}: the stance, load or pose changed while planning (planned "
+                             f"in {active.stance.chart} h={active.stance.h:.4f} m, generation "
+                             f"{active.job.generation}; now {now}, generation "
+                             f"{self._generation}): planning again on the new FW")
+        raise PlanningError(f"the stance, load or pose changed while planning, "
+                            f"{REPLANS + 1} times in a row; nothing sent", "stance_changed")
 
     # ------------------------------------------------------------- planning
     def _endpoint_q(self, active: Active, e: Endpoint, what: str) -> np.ndarray:
@@ -119,10 +149,11 @@ class PlanServices:
             return self._current_q(active, deadline)
         return self._endpoint_q(active, request.start, "start")
 
-    def plan_in_stance(self, request: PlanRequest) -> ChartPath:
-        """The plan of one request inside the current stance (raises FwsError)."""
+    def plan_in_stance(self, request: PlanRequest, active: Active | None = None) -> ChartPath:
+        """The plan of one request inside the stance of ``active`` (the current FW if None;
+        raises FwsError)."""
         t0 = time.monotonic()
-        active = self.wait_active()
+        active = self.wait_active() if active is None else active
         s = self.settings
         start = self._start_q(active, request, t0 + s.build_timeout)
         goal = self._endpoint_q(active, request.goal, "goal")
@@ -145,9 +176,10 @@ class PlanServices:
                                     f"{d:.4g} N <= 0 on a sampled segment); not sent")
         return d
 
-    def plan_climb(self, request: PlanRequest) -> ChartPath:
-        """A multi-stance plan to a body goal above the current stance (raises FwsError)."""
-        active = self.wait_active()
+    def plan_climb(self, request: PlanRequest, active: Active | None = None) -> ChartPath:
+        """A multi-stance plan to a body goal above the stance of ``active`` (the current FW
+        if None; raises FwsError)."""
+        active = self.wait_active() if active is None else active
         deadline = time.monotonic() + self.settings.build_timeout
         if not request.goal.is_world:
             raise InputError(f"plan_climb needs a goal in {WORLD!r} (a body position), got "
@@ -167,12 +199,18 @@ class PlanServices:
     def _verify_climb(self, cp: ChartPath, parts: list) -> None:
         """Every segment of a climb in its own stance, both sides of every transfer, and
         the transfers' body positions (VerificationError)."""
-        for (first, last), (stance, model) in zip(cp.segments(), parts):
+        segments = cp.segments()
+        if len(segments) != len(parts):
+            raise VerificationError(f"climb has {len(segments)} segments for {len(parts)} "
+                                    "stances; not sent")
+        for (first, last), (stance, model) in zip(segments, parts):
             qs = np.array([p.q for p in cp.points[first:last + 1]], dtype=float)
             self._verify(model, np.unwrap(qs, axis=0), stance.chart)
+            _verify_lp(model, qs, stance.chart)
         for k, i in enumerate(cp.transfers()):  # both sides of each transfer, afresh
             for side, (_st, model) in ((cp.points[i], parts[k]), (cp.points[i + 1], parts[k + 1])):
                 self._verify(model, np.array([side.q]), side.chart)
+                _verify_lp(model, np.array([side.q]), side.chart)
         gaps = transfer_gaps(cp)
         if gaps and max(gaps) > 1e-6:
             raise VerificationError(f"climb transfers are inconsistent (body jumps "
@@ -213,3 +251,29 @@ class PlanServices:
                            path=np.zeros((0, 2)) if path is None else path,
                            transfers=np.zeros((0, 2)) if transfers is None else transfers,
                            robot=robot)
+
+
+def lp_margin(model: Any, qs: np.ndarray, samples: int = LP_SAMPLES) -> float:
+    """The smallest d* (N) at up to ``samples`` of the configurations ``qs`` (rad, evenly
+    spread, the first and the last included) by the LP route
+    (:func:`fws_planner.core.margin.d_star_highs`), independent of the closed form the
+    planner and :func:`~fws_planner.planning.planner.verify_path` use; -inf where a
+    configuration is out of reach or outside its joint ranges."""
+    qs = np.atleast_2d(np.asarray(qs, dtype=float))
+    idx = np.unique(np.linspace(0, len(qs) - 1, min(samples, len(qs))).round().astype(int))
+    worst = math.inf
+    for q in qs[idx]:
+        if not (model.reach(q) > 0 and model.joint_ok(q)):
+            return -math.inf
+        G, R = model.rows(q)
+        worst = min(worst, margin.d_star_highs(np.asarray(G, dtype=float),
+                                               np.asarray(R, dtype=float)))
+    return worst
+
+
+def _verify_lp(model: Any, qs: np.ndarray, chart: str) -> None:
+    """VerificationError if :func:`lp_margin` of ``qs`` in ``chart`` is not > 0."""
+    d = lp_margin(model, qs)
+    if not d > 0:
+        raise VerificationError(f"plan in {chart} failed re-verification by the LP route "
+                                f"(min d* {d:.4g} N <= 0 on a subsample); not sent")

@@ -30,10 +30,15 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
-from fws_planner.core.params import ClimberParams, config_dir
+from fws_planner.core.params import ClimberParams, config_dir, load_yaml_file
 from fws_planner.core.tree import MAX_DEPTH
 from fws_planner.exceptions import ParameterError
 from fws_planner.planning import planner
+from fws_planner.planning.cache import (
+    DEFAULT_MAX_DISK_BYTES,
+    DEFAULT_MAX_DISK_FILES,
+    DEFAULT_MAX_FILE_BYTES,
+)
 from fws_planner.planning.chart_path import TimeLaw
 from fws_planner.planning.climb import ClimbOptions
 from fws_planner.planning.stance import LIMBS
@@ -86,6 +91,21 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
     "diagnostics_period": (1.0, "period of /diagnostics (s)"),
     "cache.capacity": (16, "FWs kept in memory (LRU)"),
     "cache.directory": ("~/.cache/fws_planner", "directory of the disk cache ('' = none)"),
+    "cache.max_files": (DEFAULT_MAX_DISK_FILES, "files kept in the disk cache (least recently "
+                                                "used removed past it)"),
+    "cache.max_bytes": (DEFAULT_MAX_DISK_BYTES, "bytes kept in the disk cache (least recently "
+                                                "used files removed past it)"),
+    "cache.max_file_bytes": (DEFAULT_MAX_FILE_BYTES, "largest size a disk cache file may "
+                                                     "decompress to (bytes); larger are ignored"),
+    "stance_tolerance": (1e-3, "a contact within this of the held stance's is the same stance "
+                               "(m); a reading within it of a recently held stance returns "
+                               "to that one"),
+    "stance_hysteresis": (5e-4, "a contact must move stance_tolerance + this from the held "
+                                "stance to make a new stance (m)"),
+    "load_tolerance_force": (0.5, "a load whose Fx, Fy are within this of the held load's is "
+                                  "the same load (N)"),
+    "load_tolerance_moment": (0.05, "a load whose Mz is within this of the held load's is "
+                                    "the same load (N m)"),
     "climb.depth": (0, "tree depth of the FWs of a climb (0 = depth)"),
     "climb.foothold_spacing": (0.05, "distance between candidate foothold heights (m)"),
     "climb.resolution": (0.01, "body-space raster of the transfer regions (m)"),
@@ -96,10 +116,21 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
 
 #: Integer parameters and their ranges, positive parameters, and parameters with choices.
 INT_RANGES = {"pose": (1, 2), "depth": (0, MAX_DEPTH), "verify_samples": (1, 1000),
-              "cache.capacity": (1, 1024), "climb.depth": (0, MAX_DEPTH)}
+              "cache.capacity": (1, 1024), "climb.depth": (0, MAX_DEPTH),
+              "cache.max_files": (1, 1_000_000), "cache.max_bytes": (1 << 20, 1 << 40),
+              "cache.max_file_bytes": (1 << 16, 1 << 34)}
 POSITIVE = ("build_timeout", "map_resolution", "body_speed", "joint_speed", "spacing",
             "wall_tolerance", "loop_tolerance", "diagnostics_period",
             "climb.foothold_spacing", "climb.resolution", "climb.max_rise")
+#: Lower bounds of the size-like parameters (the work they make grows as 1/value or
+#: 1/value^2): joint-space step (rad), raster cells and foothold spacing (m), period (s).
+MIN_VALUES = {"spacing": 1e-3, "map_resolution": 1e-3, "climb.resolution": 1e-3,
+              "climb.foothold_spacing": 1e-3, "diagnostics_period": 0.01}
+#: Largest ``climb.max_rise / climb.foothold_spacing``: candidate footholds of one climb.
+MAX_FOOTHOLDS = 1000
+#: Largest stance and load tolerances (m, m, N, N m): past them different stances merge.
+MAX_TOLERANCES = {"stance_tolerance": 0.05, "stance_hysteresis": 0.05,
+                  "load_tolerance_force": 1e3, "load_tolerance_moment": 1e2}
 CHOICES = {"left_elbow": ("down", "up"), "test": ("default", "paper"),
            "weight": planner.WEIGHTS}
 
@@ -132,6 +163,19 @@ class Settings:
     climb_resolution: float
     climb_min_margin: float
     climb_max_rise: float
+    cache_max_files: int = DEFAULT_MAX_DISK_FILES
+    cache_max_bytes: int = DEFAULT_MAX_DISK_BYTES
+    cache_max_file_bytes: int = DEFAULT_MAX_FILE_BYTES
+    stance_tolerance: float = 1e-3
+    stance_hysteresis: float = 5e-4
+    load_tolerance_force: float = 0.5
+    load_tolerance_moment: float = 0.05
+
+    @property
+    def cache_key(self) -> tuple:
+        """What the FW cache object depends on."""
+        return (self.cache_capacity, self.cache_directory, self.cache_max_files,
+                self.cache_max_bytes, self.cache_max_file_bytes)
 
     @property
     def fw_key(self) -> tuple:
@@ -192,10 +236,31 @@ def _check_numbers(values: Mapping[str, Any]) -> None:
             raise ParameterError(name, v, "must be a positive finite number")
     if not math.isfinite(float(values["climb.min_margin"])):
         raise ParameterError("climb.min_margin", values["climb.min_margin"], "must be finite")
-    for name in ("alpha", "transfer_duration"):
+    for name in ("alpha", "transfer_duration", *MAX_TOLERANCES):
         v = float(values[name])
         if not (math.isfinite(v) and v >= 0):
             raise ParameterError(name, v, "must be a finite number >= 0")
+    _check_sizes(values)
+
+
+def _check_sizes(values: Mapping[str, Any]) -> None:
+    """ParameterError for a size-like value that would make unbounded work: below its
+    :data:`MIN_VALUES` bound, a tolerance past :data:`MAX_TOLERANCES`, or more than
+    :data:`MAX_FOOTHOLDS` candidate footholds in one climb."""
+    for name, lo in MIN_VALUES.items():
+        v = float(values[name])
+        if v < lo:
+            raise ParameterError(name, v, f"must be at least {lo:g} (limit MIN_VALUES[{name!r}])")
+    for name, hi in MAX_TOLERANCES.items():
+        v = float(values[name])
+        if v > hi:
+            raise ParameterError(name, v, f"must be at most {hi:g} (limit "
+                                          f"MAX_TOLERANCES[{name!r}])")
+    n = float(values["climb.max_rise"]) / float(values["climb.foothold_spacing"])
+    if n > MAX_FOOTHOLDS:
+        raise ParameterError("climb.foothold_spacing", values["climb.foothold_spacing"],
+                             f"climb.max_rise / climb.foothold_spacing = {n:.4g} candidate "
+                             f"footholds; the limit is MAX_FOOTHOLDS = {MAX_FOOTHOLDS}")
 
 
 def _check_names(values: Mapping[str, Any]) -> tuple[str, ...]:
@@ -246,6 +311,13 @@ def settings_from(values: Mapping[str, Any]) -> Settings:
         climb_resolution=float(values["climb.resolution"]),
         climb_min_margin=float(values["climb.min_margin"]),
         climb_max_rise=float(values["climb.max_rise"]),
+        cache_max_files=int(values["cache.max_files"]),
+        cache_max_bytes=int(values["cache.max_bytes"]),
+        cache_max_file_bytes=int(values["cache.max_file_bytes"]),
+        stance_tolerance=float(values["stance_tolerance"]),
+        stance_hysteresis=float(values["stance_hysteresis"]),
+        load_tolerance_force=float(values["load_tolerance_force"]),
+        load_tolerance_moment=float(values["load_tolerance_moment"]),
     )
 
 
@@ -283,14 +355,17 @@ def config_defaults(node_name: str, path: str | Path | None = None) -> dict[str,
     -------
     dict
         Dotted parameter name -> value as written in the file.
-    """
-    import yaml
 
-    try:
-        f = Path(path) if path is not None else config_dir() / CONFIG_FILE
-        doc = yaml.safe_load(f.read_text()) if f.is_file() else None
-    except (OSError, yaml.YAMLError):
+    Raises
+    ------
+    ParameterError
+        If the file is larger than :data:`fws_planner.core.params.MAX_FILE_BYTES`, not
+        valid YAML, or gives a key twice (:func:`fws_planner.core.params.load_yaml_file`).
+    """
+    f = Path(path) if path is not None else config_dir() / CONFIG_FILE
+    if not f.is_file():
         return {}
+    doc = load_yaml_file(f, what=str(f))
     if not isinstance(doc, dict):
         return {}
     out: dict[str, Any] = {}

@@ -23,7 +23,12 @@ import numpy as np
 from fws_planner.core.bodyspace import FREE, OBSTACLE, UNRESOLVED, body_map
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
-from fws_planner.planning.cache import FwCache
+from fws_planner.planning.cache import (
+    DEFAULT_MAX_DISK_BYTES,
+    DEFAULT_MAX_DISK_FILES,
+    DEFAULT_MAX_FILE_BYTES,
+    FwCache,
+)
 from fws_planner.planning.stance import Stance
 from fws_planner.ros.settings import Settings
 from msg_adapters.grid import OccupancyData, occupancy_from_body_map
@@ -82,11 +87,36 @@ class Active:
         return int(self.fw.stats.count.get("feasible", 0))
 
 
-def make_cache(capacity: int, directory: str) -> FwCache:
+def make_cache(capacity: int, directory: str, max_files: int = DEFAULT_MAX_DISK_FILES,
+               max_bytes: int = DEFAULT_MAX_DISK_BYTES,
+               max_file_bytes: int = DEFAULT_MAX_FILE_BYTES) -> FwCache:
     """An :class:`~fws_planner.planning.cache.FwCache` of ``capacity`` FWs in memory
-    (thread-safe; no disk part when ``directory`` is empty)."""
+    (thread-safe; no disk part when ``directory`` is empty), its disk part bounded by
+    ``max_files`` files and ``max_bytes`` bytes (least recently used removed past them),
+    files that would decompress past ``max_file_bytes`` bytes ignored."""
     d = Path(directory).expanduser() if directory else None
-    return FwCache(capacity, d)
+    return FwCache(capacity, d, max_disk_files=max_files, max_disk_bytes=max_bytes,
+                   max_file_bytes=max_file_bytes)
+
+
+def cache_of(s: Settings) -> FwCache:
+    """The FW cache the settings ``s`` describe (:func:`make_cache`)."""
+    return make_cache(s.cache_capacity, s.cache_directory, s.cache_max_files,
+                      s.cache_max_bytes, s.cache_max_file_bytes)
+
+
+def disk_dict(cache: Any) -> dict[str, str]:
+    """How full the cache's disk part is, for /diagnostics (``fw_cache.disk_*``; {} when
+    it has none)."""
+    usage = getattr(cache, "disk_usage", None)
+    u = usage() if callable(usage) else None
+    if u is None:
+        return {}
+    return {"fw_cache.disk_files": str(u.files), "fw_cache.disk_bytes": str(u.bytes),
+            "fw_cache.disk_max_files": str(u.max_files),
+            "fw_cache.disk_max_bytes": str(u.max_bytes),
+            "fw_cache.disk_fraction": f"{u.fraction:.3f}",
+            "fw_cache.disk_evicted": str(getattr(u, "evicted", ""))}
 
 
 def stats_dict(stats: Any) -> dict[str, Any]:

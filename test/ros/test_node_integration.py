@@ -6,45 +6,31 @@ against the library, every bad input is sent, the mock executes a single-stance 
 a climb, and both shut down cleanly without leaving processes. The tests of part 1 run in
 file order and share the two processes.
 
-Part 2 drives a :class:`fws_planner.ros.node.PlannerNode` inside this process (callbacks called
-directly, on another domain) for what needs control over timing: stale builds, requests
-waiting for a build, the build timeout, a plan failing re-verification, an exception inside
-a callback, parameter validation and the right limb's pose.
+The in-process tests (stale builds, waiting requests, the build timeout, re-verification,
+parameters, the right limb's pose, the shipped configuration) are test_node_inproc.py.
 """
 
 from __future__ import annotations
 
 import itertools
-import os
 import signal
-import time
-import types
 
 import numpy as np
 import pytest
-import yaml
-from inproc import start_node, stop_node
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
-import fws_planner.ros.node as node_mod
-import fws_planner.ros.services as services_mod
-import fws_planner.ros.settings as settings_mod
 from fws_planner.core import margin
 from fws_planner.core.angles import wrapped_difference
 from fws_planner.core.bodyspace import body_map
-from fws_planner.core.params import config_dir
-from fws_planner.core.robot import FEASIBLE
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.planning import planner
 from fws_planner.planning.stance import (
-    Contact,
     Stance,
     joint_angles,
     pose_from_joint_angles,
-    reading_of,
 )
 from fws_planner.ros.client import joint_error, wait_until_idle
 from fws_planner.ros.harness import (
@@ -61,13 +47,10 @@ from fws_planner.ros.harness import (
     stance_of,
     start_pair,
 )
-from fws_planner.ros.mock_climber import MOCK_DEFAULTS
 from fws_planner.ros.node_demo import DEMO_GOAL
 from fws_planner.ros.processes import leftover_processes
-from fws_planner.ros.settings import NODE_DEFAULTS, ROBOT_DEFAULTS, default_values
-from msg_adapters.contacts import contacts_to_msg
+from fws_planner.ros.settings import ROBOT_DEFAULTS
 from msg_adapters.grid import occupancy_from_body_map, occupancy_from_msg
-from msg_adapters.joints import joint_state_to_msg
 from msg_adapters.paths import (
     Endpoint,
     PlanRequest,
@@ -441,191 +424,3 @@ def test_both_shut_down_cleanly(pair):
     assert code == 0, pair.logs_text()
     assert seconds < 5.0
     assert not leftover_processes(pair.pids)
-
-
-# ================================================================= part 2: one node in-process
-class SlowCache:
-    """A FwCache that takes ``delay`` seconds per request (a long build)."""
-
-    def __init__(self, inner, delay: float) -> None:
-        self.inner, self.delay, self.calls = inner, delay, 0
-
-    def get_or_build(self, model, depth, test="default"):
-        self.calls += 1
-        time.sleep(self.delay)
-        return self.inner.get_or_build(model, depth, test)
-
-    def invalidate(self):
-        return self.inner.invalidate()
-
-    @property
-    def stats(self):
-        return self.inner.stats
-
-
-@pytest.fixture
-def inproc(tmp_path):
-    node, ctx = start_node(tmp_path / "cache")  # never on the domain of part 1
-    node.lines = node.rec.lines
-    yield node
-    stop_node(node, ctx)
-
-
-def stance_message(y_right: float = 0.0):
-    return contacts_to_msg([Contact("limb1", (0.0, 0.0, 0.0)),
-                            Contact("limb2", (L, y_right, 0.0))])
-
-
-def world_request(start=START_BODY, goal=DEMO_GOAL):
-    return plan_request_to_msg(PlanRequest(Endpoint("world", *start), Endpoint("world", *goal)))
-
-
-def test_a_stale_build_is_dropped_never_served(inproc):
-    inproc._cache = SlowCache(inproc._cache, 0.4)
-    inproc.on_stance(stance_message(0.0))
-    time.sleep(0.1)  # the first build is running
-    with pytest.raises(Exception, match="still being built"):
-        inproc.wait_active(timeout=0.05)
-    inproc.on_stance(stance_message(0.02))
-    active = inproc.wait_active(timeout=10)
-    assert active.stance.h == pytest.approx(0.02)
-    assert inproc.counters["stale_dropped"] == 1
-    assert any("stale FW build" in s for s in inproc.lines)
-    assert active.fw.model.params.h == pytest.approx(0.02)
-
-
-def test_a_plan_request_waits_for_the_build(inproc):
-    inproc._cache = SlowCache(inproc._cache, 0.5)
-    inproc.on_stance(stance_message(0.0))
-    assert inproc._active is None  # building
-    resp = inproc.srv_plan(world_request(), GetPlan.Response())
-    assert len(resp.plan.poses) >= 2
-
-
-def test_the_build_timeout_gives_an_empty_plan_with_the_reason(inproc):
-    assert inproc.set_parameters([Parameter("build_timeout", value=0.1)])[0].successful
-    inproc._cache = SlowCache(inproc._cache, 1.0)
-    inproc.on_stance(stance_message(0.0))
-    resp = inproc.srv_plan(world_request(), GetPlan.Response())
-    assert len(resp.plan.poses) == 0
-    assert any("(build_timeout)" in s and "still being built" in s for s in inproc.lines)
-
-
-def test_a_plan_failing_reverification_is_not_sent_and_is_a_bug(inproc, monkeypatch):
-    sent = []
-    monkeypatch.setattr(inproc.pub_trajectory, "publish", sent.append)
-    fake = types.SimpleNamespace(**{k: getattr(planner, k) for k in dir(planner)
-                                    if not k.startswith("__")})
-    fake.verify_path = lambda *a, **k: -1.0
-    monkeypatch.setattr(services_mod, "planner", fake)
-    inproc.on_stance(stance_message(0.0))
-    resp = inproc.srv_plan(world_request(), GetPlan.Response())
-    assert len(resp.plan.poses) == 0 and not sent
-    assert any(s.startswith("BUG in plan") and "re-verification" in s for s in inproc.lines)
-    monkeypatch.setattr(services_mod, "planner", planner)
-    resp = inproc.srv_plan(world_request(), GetPlan.Response())
-    assert len(resp.plan.poses) >= 2 and len(sent) == 1
-
-
-def test_an_exception_inside_a_callback_does_not_escape(inproc, monkeypatch):
-    inproc.on_stance(stance_message(0.0))
-    inproc.wait_active()
-
-    def boom(*a, **k):
-        raise RuntimeError("boom")
-    monkeypatch.setattr(node_mod, "derive_stance", boom)
-    assert inproc.on_stance(stance_message(0.05)) is None
-    assert any(s.startswith("BUG in stance") and "boom" in s for s in inproc.lines)
-    monkeypatch.setattr(services_mod.planner, "plan", boom)
-    resp = inproc.srv_plan(world_request(), GetPlan.Response())
-    assert len(resp.plan.poses) == 0
-    monkeypatch.undo()
-    assert inproc.wait_active().stance.h == 0.0  # the last good stance
-    assert len(inproc.srv_plan(world_request(), GetPlan.Response()).plan.poses) >= 2
-
-
-def test_parameters_refused_with_a_reason_and_robot_changes_rebuild(inproc):
-    inproc.on_stance(stance_message(0.0))
-    first = inproc.wait_active()
-    for name, value in (("robot.W", -1.0), ("robot.a", float("nan")), ("robot.mu_left", -0.1),
-                        ("robot.tau_min", [9.0, 9.0, 9.0]), ("limbs", ["limb1"]),
-                        ("left_elbow", "sideways"), ("test", "guess"),
-                        ("robot.tau_max", [1.0, 2.0])):
-        r = inproc.set_parameters([Parameter(name, value=value)])[0]
-        assert not r.successful and r.reason, name
-    assert inproc.settings.robot == ROBOT
-    assert inproc.set_parameters([Parameter("robot.mu_left", value=0.6)])[0].successful
-    assert any("FW cache invalidated" in s for s in inproc.lines)
-    second = inproc.wait_active()
-    assert second.fw.model.params.mu_left == 0.6 and second is not first
-    assert not second.hit
-
-
-def test_a_load_that_leaves_nothing_feasible_is_refused_and_the_last_good_load_kept(inproc):
-    inproc.on_stance(stance_message(0.0))
-    good = inproc.wait_active()
-    inproc.on_load(load_msg(0.0, -1e5))
-    time.sleep(0.05)
-    active = inproc.wait_active(timeout=20)
-    assert active.job.load is None and active.feasible == good.feasible
-    assert any(s.startswith("load refused") and "makes every configuration" in s
-               for s in inproc.lines)
-    assert inproc.counters["inputs_refused"] == 1
-    assert len(inproc.srv_plan(world_request(), GetPlan.Response()).plan.poses) >= 2
-    inproc.on_load(load_msg(0.0, -20.0))  # a lighter load is a new, good FW
-    lighter = inproc.wait_active(timeout=20)
-    assert lighter.job.load == (0.0, -20.0, 0.0) and lighter.feasible > 0
-
-
-def test_joint_states_showing_the_other_pose_rebuild_the_fw(inproc):
-    inproc.on_stance(stance_message(0.0))
-    assert inproc.wait_active().model.pose == 1
-    m2 = model_of(START_STANCE, 2)
-    q = planner.resolve_body(build_force_workspace(m2, depth=4), (0.15, 0.10))
-    inproc.on_joint_states(joint_state_to_msg(reading_of(START_STANCE, m2, q)))
-    assert inproc.wait_active().model.pose == 2
-    assert any("pose P=2" in s for s in inproc.lines)
-
-
-# ================================================================= config and defaults
-def test_the_shipped_config_matches_the_built_in_defaults():
-    doc = yaml.safe_load((config_dir() / "fws_planner.yaml").read_text())
-    shared = doc["/**"]["ros__parameters"]
-    assert {f"robot.{k}": v for k, v in shared["robot"].items()} == {
-        f"robot.{k}": v for k, v in ROBOT_DEFAULTS.items() if k in shared["robot"]}
-    flat = settings_mod._flatten  # nested sections as dotted names
-    node = flat(doc["fws_planner"]["ros__parameters"])
-    values = default_values()
-    for k, v in node.items():
-        assert k in NODE_DEFAULTS, k
-        expected = os.path.expanduser(values[k]) if k == "cache.directory" else values[k]
-        assert (os.path.expanduser(v) if k == "cache.directory" else v) == expected, k
-    mock = flat(doc["fws_mock_climber"]["ros__parameters"])
-    for k, v in mock.items():
-        assert k in MOCK_DEFAULTS and MOCK_DEFAULTS[k][0] == v, k
-    for k in ("limbs", "pose", "left_elbow"):
-        assert shared[k] == NODE_DEFAULTS[k][0] == MOCK_DEFAULTS[k][0]
-
-
-def test_the_mock_defaults_are_a_stance_where_planning_succeeds():
-    fw = library_fw(START_STANCE)
-    start = planner.resolve_body(fw, START_BODY)
-    assert fw.label_at(start[None])[0] == FEASIBLE
-    path = planner.plan(fw, start, planner.resolve_body(fw, DEMO_GOAL), weight="margin")
-    assert path.min_d_star > 0
-
-
-def test_shipped_values_are_defaults_that_command_line_parameters_override(tmp_path):
-    shipped = settings_mod.config_defaults("fws_planner")
-    assert shipped["robot.W"] == ROBOT_DEFAULTS["W"] and shipped["depth"] == 6
-    assert settings_mod.config_defaults("fws_mock_climber")["stance.left_limb"] == "limb1"
-    assert settings_mod.config_defaults("fws_planner", tmp_path / "missing.yaml") == {}
-    typed = settings_mod.typed_like(0, 0.5)
-    assert typed == 0.0 and isinstance(typed, float)
-    node, ctx = start_node(args=["prog", "--ros-args", "-p", "depth:=5", "-p",
-                                 f"cache.directory:={tmp_path}"])
-    try:
-        assert node.settings.depth == 5 and node.settings.cache_directory == str(tmp_path)
-        assert node.settings.weight == "margin"
-    finally:
-        stop_node(node, ctx)
