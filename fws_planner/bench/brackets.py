@@ -13,14 +13,11 @@ Examples
 
 from __future__ import annotations
 
-import numpy as np
-
 from fws_planner.bench.config import BenchConfig, model_of
 from fws_planner.bench.results import BracketRow
-from fws_planner.core import margin
 from fws_planner.core.bodyspace import body_map
 from fws_planner.core.tree import build_force_workspace
-from fws_planner.design.measures import default_resolution, measure
+from fws_planner.design.measures import default_resolution, measure, true_feasible_area
 
 
 def bench_brackets(cfg: BenchConfig) -> list[BracketRow]:
@@ -39,11 +36,7 @@ def bench_brackets(cfg: BenchConfig) -> list[BracketRow]:
             fw = build_force_workspace(model, depth=depth)
             bm = body_map(fw, resolution=res)
             m = measure(fw, resolution=res, bm=bm)
-            q = bm.q.reshape(-1, 2)
-            ok = np.all(np.isfinite(q), axis=-1)
-            truth = np.zeros(q.shape[0], dtype=bool)
-            truth[ok] = margin.feasible(model, q[ok])
-            true_area = float(truth.sum()) * bm.resolution**2
+            true_area = true_feasible_area(model, bm)
             lo, hi = m.feasible_area_bounds
             tol = 1e-12
             rows.append(BracketRow(table, depth, lo, hi - lo,

@@ -334,6 +334,19 @@ def measure(fw: ForceWorkspace, resolution: float | None = None, elbow: str = "d
     )
 
 
+def true_feasible_area(model: PlanarClimber, bm: BodyMap) -> float:
+    """The dense truth on a body-space raster (m^2): the cells whose configuration (the
+    raster's inverse kinematics, ``bm.q``) is feasible pointwise (reach, joint ranges,
+    d* > 0). A sound FW's ``feasible_area_bounds`` on the same raster contain it."""
+    from fws_planner.core import margin
+
+    q = bm.q.reshape(-1, bm.q.shape[-1])
+    ok = np.all(np.isfinite(q), axis=-1)
+    truth = np.zeros(q.shape[0], dtype=bool)
+    truth[ok] = margin.feasible(model, q[ok])
+    return float(truth.sum()) * bm.resolution**2
+
+
 def measure_reference(fw: ForceWorkspace, resolution: float | None = None, elbow: str = "down",
                       connectivity: int = 1,
                       min_component_area: float | None = None) -> DesignMeasures:

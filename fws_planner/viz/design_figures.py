@@ -309,8 +309,6 @@ def bracket_by_depth(tables: Sequence[str] = ("table1", "table2", "table3"),
                      depths: Sequence[int] = (5, 6, 7, 8, 9)) -> list[dict[str, Any]]:
     """Per table and depth: proven feasible area, upper bound and the truth on the same
     body-space raster (m^2; elbow down, raster L/150), for :func:`plot_bracket_by_depth`."""
-    from fws_planner.core import margin
-
     out = []
     for table in tables:
         model = PlanarClimber(ClimberParams.from_name(table))
@@ -321,11 +319,7 @@ def bracket_by_depth(tables: Sequence[str] = ("table1", "table2", "table3"),
             bm = body_map(fw, resolution=res)
             m = design.measure(fw, resolution=res, bm=bm)
             if truth is None:
-                q = bm.q.reshape(-1, 2)
-                ok = np.all(np.isfinite(q), axis=-1)
-                f = np.zeros(q.shape[0], dtype=bool)
-                f[ok] = margin.feasible(model, q[ok])
-                truth = float(f.sum()) * bm.resolution**2
+                truth = design.true_feasible_area(model, bm)
             lo, hi = m.feasible_area_bounds
             out.append({"table": table, "depth": depth, "feasible_area": lo, "upper": hi,
                         "true_area": truth})

@@ -304,17 +304,13 @@ def test_design_chart_places_values_and_draws(tmp_path):
 def test_the_bracket_holds_the_truth_on_the_same_raster(name):
     """feasible_area <= truth <= feasible_area + unresolved_area, the truth being the raster
     cells whose centre is feasible pointwise (a sound labelling cannot do otherwise)."""
-    from fws_planner.core import margin
+    from fws_planner.design.measures import true_feasible_area
 
     model = PlanarClimber(ClimberParams.from_name(name))
     fw = build_force_workspace(model, depth=6)
     bm = body_map(fw, resolution=0.004 * model.params.L / 0.304)
     m = measure(fw, resolution=bm.resolution, bm=bm)
-    q = bm.q.reshape(-1, 2)
-    ok = np.all(np.isfinite(q), axis=-1)
-    truth = np.zeros(q.shape[0], dtype=bool)
-    truth[ok] = margin.feasible(model, q[ok])
-    area = truth.sum() * bm.resolution**2
+    area = true_feasible_area(model, bm)
     lo, hi = m.feasible_area_bounds
     assert lo <= area <= hi and lo < hi <= lo + m.unresolved_area
     f_lo, f_hi = m.feasible_fraction_bounds
