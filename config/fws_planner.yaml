@@ -47,6 +47,7 @@ fws_planner:
       max_files: 256          # disk files kept (least recently used removed past it)
       max_bytes: 1073741824   # bytes kept on disk (1 GiB)
       max_file_bytes: 268435456  # a file that would decompress past this is ignored
+      memo_bytes: 33554432       # climb data kept beside the FWs (bytes, least recently used first out)
     climb:
       depth: 0              # 0: the same depth as above
       foothold_spacing: 0.05

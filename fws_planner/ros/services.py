@@ -160,6 +160,9 @@ class PlanServices:
         path = planner.plan(active.fw, start, goal, weight=s.weight, alpha=s.alpha,
                             spacing=s.spacing, tolerance=float(request.tolerance),
                             y_offset=active.stance.y_left)
+        if not path.certified:  # only plans whose every segment is proven feasible leave
+            raise PlanningError(f"plan in {active.stance.chart} is not certified: a segment "
+                                "leaves the cells proven feasible; not sent", "not_certified")
         qs = np.array([w.q for w in path.waypoints], dtype=float)
         self._verify(active.model, qs, active.stance.chart)
         cp = assemble([segment_of(active.stance, active.model, path.waypoints)], s.law)

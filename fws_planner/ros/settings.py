@@ -77,7 +77,7 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
     "left_elbow": ("down", "branch of the left limb for body-position goals: down or up"),
     "depth": (6, "finest level of the FW's 2^n-tree"),
     "test": ("default", "force cell test: default (rigorous) or paper"),
-    "weight": ("margin", "edge weight of the search: distance or margin"),
+    "weight": ("margin", "edge weight of the search: distance, margin or bottleneck"),
     "alpha": (5.0, "exponent of the margin weight (-)"),
     "spacing": (planner.DEFAULT_SPACING, "largest joint-space step between waypoints (rad)"),
     "wall_tolerance": (0.005, "largest distance of a contact from its wall or the plane (m)"),
@@ -97,6 +97,8 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
                                                 "used files removed past it)"),
     "cache.max_file_bytes": (DEFAULT_MAX_FILE_BYTES, "largest size a disk cache file may "
                                                      "decompress to (bytes); larger are ignored"),
+    "cache.memo_bytes": (32 << 20, "memory budget of the climb data kept beside the FWs "
+                                   "(bytes; least recently used first out)"),
     "stance_tolerance": (1e-3, "a contact within this of the held stance's is the same stance "
                                "(m); a reading within it of a recently held stance returns "
                                "to that one"),
@@ -118,7 +120,7 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
 INT_RANGES = {"pose": (1, 2), "depth": (0, MAX_DEPTH), "verify_samples": (1, 1000),
               "cache.capacity": (1, 1024), "climb.depth": (0, MAX_DEPTH),
               "cache.max_files": (1, 1_000_000), "cache.max_bytes": (1 << 20, 1 << 40),
-              "cache.max_file_bytes": (1 << 16, 1 << 34)}
+              "cache.max_file_bytes": (1 << 16, 1 << 34), "cache.memo_bytes": (1 << 20, 1 << 34)}
 POSITIVE = ("build_timeout", "map_resolution", "body_speed", "joint_speed", "spacing",
             "wall_tolerance", "loop_tolerance", "diagnostics_period",
             "climb.foothold_spacing", "climb.resolution", "climb.max_rise")
@@ -166,6 +168,7 @@ class Settings:
     cache_max_files: int = DEFAULT_MAX_DISK_FILES
     cache_max_bytes: int = DEFAULT_MAX_DISK_BYTES
     cache_max_file_bytes: int = DEFAULT_MAX_FILE_BYTES
+    cache_memo_bytes: int = 32 << 20
     stance_tolerance: float = 1e-3
     stance_hysteresis: float = 5e-4
     load_tolerance_force: float = 0.5
@@ -175,7 +178,7 @@ class Settings:
     def cache_key(self) -> tuple:
         """What the FW cache object depends on."""
         return (self.cache_capacity, self.cache_directory, self.cache_max_files,
-                self.cache_max_bytes, self.cache_max_file_bytes)
+                self.cache_max_bytes, self.cache_max_file_bytes, self.cache_memo_bytes)
 
     @property
     def fw_key(self) -> tuple:
@@ -314,6 +317,7 @@ def settings_from(values: Mapping[str, Any]) -> Settings:
         cache_max_files=int(values["cache.max_files"]),
         cache_max_bytes=int(values["cache.max_bytes"]),
         cache_max_file_bytes=int(values["cache.max_file_bytes"]),
+        cache_memo_bytes=int(values["cache.memo_bytes"]),
         stance_tolerance=float(values["stance_tolerance"]),
         stance_hysteresis=float(values["stance_hysteresis"]),
         load_tolerance_force=float(values["load_tolerance_force"]),

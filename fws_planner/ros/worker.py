@@ -89,20 +89,22 @@ class Active:
 
 def make_cache(capacity: int, directory: str, max_files: int = DEFAULT_MAX_DISK_FILES,
                max_bytes: int = DEFAULT_MAX_DISK_BYTES,
-               max_file_bytes: int = DEFAULT_MAX_FILE_BYTES) -> FwCache:
+               max_file_bytes: int = DEFAULT_MAX_FILE_BYTES,
+               memo_bytes: int = 32 << 20) -> FwCache:
     """An :class:`~fws_planner.planning.cache.FwCache` of ``capacity`` FWs in memory
     (thread-safe; no disk part when ``directory`` is empty), its disk part bounded by
     ``max_files`` files and ``max_bytes`` bytes (least recently used removed past them),
-    files that would decompress past ``max_file_bytes`` bytes ignored."""
+    files that would decompress past ``max_file_bytes`` bytes ignored, and at most
+    ``memo_bytes`` bytes of climb data kept beside the FWs."""
     d = Path(directory).expanduser() if directory else None
     return FwCache(capacity, d, max_disk_files=max_files, max_disk_bytes=max_bytes,
-                   max_file_bytes=max_file_bytes)
+                   max_file_bytes=max_file_bytes, memo_bytes=memo_bytes)
 
 
 def cache_of(s: Settings) -> FwCache:
     """The FW cache the settings ``s`` describe (:func:`make_cache`)."""
     return make_cache(s.cache_capacity, s.cache_directory, s.cache_max_files,
-                      s.cache_max_bytes, s.cache_max_file_bytes)
+                      s.cache_max_bytes, s.cache_max_file_bytes, s.cache_memo_bytes)
 
 
 def disk_dict(cache: Any) -> dict[str, str]:

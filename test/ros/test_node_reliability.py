@@ -356,3 +356,22 @@ def test_a_climb_failing_reverification_is_not_sent(node, monkeypatch, where, fo
     assert len(bug) == 1 and "re-verification" in bug[0]
     if fooled:
         assert "LP route" in bug[0]
+
+
+# ================================================================= issue 12: certified only
+def test_a_plan_that_is_not_certified_is_not_sent(node, monkeypatch):
+    import dataclasses
+
+    node.on_stance(stance_message(0.0))
+    node.wait_active()
+    sent = published(node, monkeypatch)
+
+    def uncertified(fw, *a, **k):
+        return dataclasses.replace(planner.plan(fw, *a, **k), certified=False)
+    monkeypatch.setattr(services_mod, "planner", fake_planner(plan=uncertified))
+    resp = node.srv_plan(world_request(), GetPlan.Response())
+    assert len(resp.plan.poses) == 0 and not sent
+    assert any("not certified" in s for s in node.rec.lines)
+    assert node.counts()["bugs"] == 0
+    monkeypatch.setattr(services_mod, "planner", planner)
+    assert len(node.srv_plan(world_request(), GetPlan.Response()).plan.poses) >= 2
