@@ -20,7 +20,7 @@ from fws_planner.viz.maps import save_map_figure
 
 #: Further demos, each a module with ``demo(out_dir) -> list[str]``.
 DEMOS = (
-    ("planning (paper Figures 10-13, 15)", "fws_planner.viz.plan_figures"),
+    ("planning (paper Figures 10-13, 15; a climb through holds)", "fws_planner.viz.plan_figures"),
     ("design sweep (paper Figure 9)", "fws_planner.viz.design_figures"),
     ("ROS 2 node + mock climber, one plan over DDS on loopback", "fws_planner.ros.node_demo"),
 )

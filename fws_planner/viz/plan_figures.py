@@ -371,4 +371,7 @@ def demo(out_dir: Path) -> list[str]:
     lines.append("  wrote " + ", ".join(str(f) for f in files))
     lines.append(f"  wrote {out_dir / 'plan_distance.json'}, {out_dir / 'plan_margin.json'}, "
                  f"{out_dir / 'gait.json'}")
+    from fws_planner.viz.holds_figures import holds_demo
+
+    lines += holds_demo(out_dir, cache)
     return lines
