@@ -78,6 +78,7 @@ from fws_planner.planning.holds import (
     start_holds,
 )
 from fws_planner.planning.planner import DEFAULT_SPACING, WEIGHTS, attach, plan
+from fws_planner.planning.refine import MAX_WAYPOINTS, MIN_SPACING
 from fws_planner.planning.stance import LIMBS, Stance
 from fws_planner.planning.stance_graph import StanceGraph
 
@@ -87,11 +88,9 @@ if TYPE_CHECKING:
 
 #: Default body-space raster for transfer regions (m).
 DEFAULT_RESOLUTION = 0.02
-#: Most transfers one climb may take, and the smallest waypoint spacing (rad) and most
-#: waypoints of a whole climb: limits checked before the work.
+#: Most transfers one climb may take (the smallest waypoint spacing, rad, and the most
+#: waypoints of a whole climb are the planner's: MIN_SPACING, MAX_WAYPOINTS).
 MAX_STEPS = 500
-MIN_SPACING = 1e-3
-MAX_WAYPOINTS = 200_000
 
 
 def left_elbow_up(model: PlanarClimber, q: np.ndarray) -> np.ndarray:

@@ -64,7 +64,13 @@ from fws_planner.planning.cells import PlannerCells, planner_cells
 from fws_planner.planning.certify import certify
 from fws_planner.planning.finegrid import GRID_LEVEL
 from fws_planner.planning.objective import Objective, path_cost, segment_costs
-from fws_planner.planning.refine import refine_path, resample, sample_segments, unwrap
+from fws_planner.planning.refine import (
+    MIN_SPACING,
+    refine_path,
+    resample,
+    sample_segments,
+    unwrap,
+)
 from fws_planner.planning.route import (
     cell_path,
     cell_path_reference,
@@ -421,6 +427,8 @@ def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
             raise ParameterError(key, val, "must be a finite number >= 0")
     if not isinstance(spacing, (int, float)) or not math.isfinite(spacing) or spacing <= 0:
         raise ParameterError("spacing", spacing, "must be a positive number (rad)")
+    if spacing < MIN_SPACING:
+        raise ParameterError("spacing", spacing, f"is below the limit of {MIN_SPACING:g} rad")
     alpha = float(alpha)
     model = fw.model
     start = _as_q(model, start_q, "start")

@@ -22,8 +22,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from fws_planner.core.angles import nearest_image
+from fws_planner.exceptions import ParameterError
 from fws_planner.planning.certify import certify
 from fws_planner.planning.objective import Objective, sample, segment_costs
+
+#: Smallest waypoint spacing (rad) and most waypoints of one path: limits checked before
+#: the waypoints are made (a path of ~3 rad at 1e-9 rad would need 10^9 of them).
+MIN_SPACING = 1e-3
+MAX_WAYPOINTS = 200_000
 
 if TYPE_CHECKING:
     from fws_planner.core.robot import RobotModel
@@ -177,7 +183,11 @@ def resample(pts: np.ndarray, spacing: float) -> np.ndarray:
     if pts.shape[0] < 2:
         return pts
     a, b = pts[:-1], pts[1:]
-    n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=-1) / spacing).astype(np.int64))
+    steps = np.ceil(np.linalg.norm(b - a, axis=-1) / spacing)
+    if float(steps.sum()) > MAX_WAYPOINTS:
+        raise ParameterError("spacing", spacing, f"the path would need {steps.sum():.3g} "
+                                                 f"waypoints, above the limit of {MAX_WAYPOINTS}")
+    n = np.maximum(1, steps.astype(np.int64))
     owner = np.repeat(np.arange(a.shape[0]), n)
     start = np.concatenate([[0], np.cumsum(n)[:-1]])
     t = (np.arange(owner.size) - start[owner]) / n[owner]

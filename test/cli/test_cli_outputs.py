@@ -50,3 +50,21 @@ def test_a_good_output_is_written_whole_with_no_temporary_file_left(command, tmp
     assert rc == 0
     json.loads(out.read_text())
     assert os.listdir(out.parent) == ["out.json"]
+
+
+@pytest.mark.parametrize("spacing", ["1e-9", "0.0005"])
+def test_a_tiny_waypoint_spacing_is_refused_before_the_work(spacing, tmp_path, capsys):
+    rc, err = _run([*COMMANDS["plan"][:-1], "--spacing", spacing, "--out",
+                    str(tmp_path / "p.json")], capsys)
+    assert rc == 2 and len(err) == 1 and "limit" in err[0] and "spacing" in err[0], err
+
+
+def test_the_waypoint_cap_is_checked_before_the_waypoints_are_made():
+    import numpy as np
+
+    from fws_planner.planning.refine import MAX_WAYPOINTS, resample
+
+    pts = np.array([[0.0, 0.0], [3.0, 0.0]])
+    assert resample(pts, 0.5).shape == (7, 2)
+    with pytest.raises(Exception, match=str(MAX_WAYPOINTS)):
+        resample(pts, 3.0 / (MAX_WAYPOINTS + 10))
