@@ -25,12 +25,6 @@ def stuck(*args, **kwargs):
     threading.Event().wait()
 
 
-fake = types.SimpleNamespace(**{k: getattr(planner, k) for k in dir(planner)
-                                if not k.startswith("__")})
-fake.plan = stuck
-services_mod.planner = fake
-
-
 class StuckNode(node_mod.PlannerNode):
     """The node, and a request sent to it once it is made."""
 
@@ -48,5 +42,16 @@ class StuckNode(node_mod.PlannerNode):
         self.srv_plan(req, GetPlan.Response())
 
 
-node_mod.PlannerNode = StuckNode
-sys.exit(node_mod.main(sys.argv))
+def main() -> int:
+    """Patch the planner and the node class, then run the node (only when run as a script:
+    pytest's doctest collection imports this file, and must not start a node)."""
+    fake = types.SimpleNamespace(**{k: getattr(planner, k) for k in dir(planner)
+                                    if not k.startswith("__")})
+    fake.plan = stuck
+    services_mod.planner = fake
+    node_mod.PlannerNode = StuckNode
+    return node_mod.main(sys.argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
