@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from fws_planner.core.params import load_yaml_file
 from fws_planner.exceptions import InputError, ParameterError
 
 #: The two walls: x = 0 and x = L.
@@ -257,16 +258,18 @@ def load_holds(path: str | Path) -> HoldSet:
     ...
     fws_planner.exceptions.InputError: holds file ...: hold 1: height y = -0.2 m is below ...
     """
-    import yaml
-
     p = Path(path)
     if not p.is_file():
         raise InputError(f"holds file {p}: no such file")
-    try:
-        data = yaml.safe_load(p.read_text())
-    except (yaml.YAMLError, OSError, UnicodeDecodeError) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(f"holds file {p}: not readable YAML ({first})") from None
+    try:  # the one YAML loader of parameter files: a size limit, no key given twice
+        data = load_yaml_file(p, what="holds")
+    except ParameterError as exc:
+        reason = exc.reason.splitlines()[0]
+        if reason.startswith("not valid YAML: "):
+            reason = f"not readable YAML ({reason.removeprefix('not valid YAML: ')})"
+        elif exc.key != "holds":  # a key given twice
+            reason = f"key {exc.key!r} {reason}"
+        raise InputError(f"holds file {p}: {reason}") from None
     if not isinstance(data, dict) or not isinstance(data.get("holds"), list):
         raise InputError(f"holds file {p}: expected a mapping with a 'holds:' list")
     if len(data["holds"]) > MAX_HOLDS:

@@ -73,6 +73,8 @@ def test_a_hold_file_is_read(tmp_path):
     ("holds:\n  - {wall: left, y: 0.1, mu: 0.5}\n  - {wall: left, y: 0.1, mu: 0.9}\n",
      "holds 0 and 1 are both at y = 0.1 m on the left wall"),
     ("holds:\n  - 7\n", "hold 0: expected a mapping"),
+    ("holds:\n  - {wall: left, y: 0.1, y: 0.5, mu: 0.5}\n", "key 'y' given twice"),
+    ("holds:\n  - {wall: left, y: 0.1, mu: 0.5}\n" + "#\n" * (1 << 20), "larger than the limit"),
 ])
 def test_a_bad_hold_file_is_one_line_naming_file_hold_and_why(tmp_path, text, needle):
     with pytest.raises(InputError) as exc:
