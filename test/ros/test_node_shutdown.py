@@ -26,11 +26,13 @@ def test_sigint_during_a_plan_that_never_ends_exits_promptly_and_cleanly(tmp_pat
                          stderr=subprocess.STDOUT, text=True, start_new_session=True)
     out = []
     try:
-        for line in p.stdout:  # until the request is inside the planner
+        # until the request is inside the planner; the node's log lines share the pipe and a
+        # log line's newline may come after STUCK (seen once: the loop then never ended)
+        for line in p.stdout:
             out.append(line)
-            if line.strip() == "STUCK":
+            if "STUCK" in line:
                 break
-        assert out and out[-1].strip() == "STUCK", "".join(out)
+        assert out and "STUCK" in out[-1], "".join(out)
         p.send_signal(signal.SIGINT)
         try:
             rest, _ = p.communicate(timeout=HANG)
