@@ -88,9 +88,11 @@ class PlannerClient:
         self._lock = threading.Lock()
         n = self.node
         last = runtime.latched()  # a late subscriber still gets the last message
-        self.plan_client = n.create_client(GetPlan, f"{planner}/plan")
-        self.climb_client = n.create_client(GetPlan, f"{planner}/plan_climb")
-        self.map_client = n.create_client(GetMap, f"{planner}/get_force_workspace")
+        deep = runtime.service_queue()  # a burst of answers is not dropped
+        self.plan_client = n.create_client(GetPlan, f"{planner}/plan", qos_profile=deep)
+        self.climb_client = n.create_client(GetPlan, f"{planner}/plan_climb", qos_profile=deep)
+        self.map_client = n.create_client(GetMap, f"{planner}/get_force_workspace",
+                                          qos_profile=deep)
         n.create_subscription(String, f"{planner}/status", self._on_status, QoSProfile(depth=100))
         n.create_subscription(JointState, "/joint_states", self._keep("joint_states"), 10)
         n.create_subscription(MultiDOFJointState, "/stance", self._on_stance, last)

@@ -44,6 +44,7 @@ from fws_planner.core.robot import FEASIBLE
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.planning import graph, planner
 from fws_planner.planning.stance import Stance, reading_of
+from fws_planner.ros import runtime
 from fws_planner.ros.client import INPUTS, PlannerClient
 from fws_planner.ros.mock_climber import MOCK_DEFAULTS
 from fws_planner.ros.node_demo import DEMO_GOAL
@@ -271,7 +272,8 @@ def hammer(node: Node, service: str, batches: list[list[GetPlan.Request]],
     """One GetPlan client and thread per batch, released together; each thread calls its
     batch in order. (response or None after ``timeout`` s, round trip s) per request. The
     node's executor must be spinning elsewhere (PlannerClient's thread)."""
-    clients = [node.create_client(GetPlan, service) for _ in batches]
+    clients = [node.create_client(GetPlan, service, qos_profile=runtime.service_queue())
+               for _ in batches]
     try:
         for c in clients:
             if not c.wait_for_service(timeout_sec=30):

@@ -42,7 +42,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState, MultiDOFJointState
 from std_msgs.msg import Header, String
 from trajectory_msgs.msg import JointTrajectory
@@ -70,7 +70,14 @@ from fws_planner.ros.inputs import (
     same_load,
     stance_key,
 )
-from fws_planner.ros.runtime import guarded, latched, leave_promptly, reliable, spin_main
+from fws_planner.ros.runtime import (
+    guarded,
+    latched,
+    leave_promptly,
+    reliable,
+    service_queue,
+    spin_main,
+)
 from fws_planner.ros.services import PlanServices
 from fws_planner.ros.settings import (
     NODE_DEFAULTS,
@@ -101,8 +108,6 @@ NODE_NAME = "fws_planner"
 #: for a build or a first joint state (the rest keep inputs and timers running).
 EXECUTOR_THREADS = 12
 MAX_WAITING = EXECUTOR_THREADS - 2
-#: Depth of each service's request queue.
-SERVICE_QUEUE = 1000
 #: Stances recently held, that a reading within ``stance_tolerance`` returns to.
 RECENT_STANCES = 8
 
@@ -163,9 +168,7 @@ class PlannerNode(PlanServices, Node):
                                       (JointState, "joint_states", self.on_joint_states)):
             self.create_subscription(kind, topic, callback, reliable(),
                                      callback_group=self._group_inputs)
-        # a deep request queue: DDS drops, unanswered, what a full queue cannot hold
-        requests = QoSProfile(depth=SERVICE_QUEUE, reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.VOLATILE)
+        requests = service_queue()
         for kind, name, handler in ((GetPlan, "~/plan", self.srv_plan),
                                     (GetPlan, "~/plan_climb", self.srv_plan_climb),
                                     (GetMap, "~/get_force_workspace", self.srv_get_map)):

@@ -38,6 +38,18 @@ def reliable(depth: int = 10) -> QoSProfile:
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
 
 
+#: Depth of each service's request and response queues, at both ends.
+SERVICE_QUEUE = 1000
+
+
+def service_queue() -> QoSProfile:
+    """Reliable, volatile and :data:`SERVICE_QUEUE` deep: the QoS of the node's services
+    and of every client of them. DDS drops, unanswered, what a full queue cannot hold: a
+    request at a server with a shallow queue, a response at a client whose executor is
+    slower than a burst of answers (the default depth is 10)."""
+    return reliable(SERVICE_QUEUE)
+
+
 def guarded(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """Wrap a node's callback so that no exception escapes it.
 
