@@ -26,6 +26,7 @@ fws_planner:
     alpha: 5.0
     spacing: 0.05
     wall_tolerance: 0.005
+    plane_tolerance: 0.005    # |y| of a contact, hold, goal or start in world (m)
     loop_tolerance: 0.002
     build_timeout: 10.0
     map_resolution: 0.005
@@ -33,6 +34,8 @@ fws_planner:
     body_speed: 0.05
     joint_speed: 0.5
     transfer_duration: 1.0
+    trajectory_effort: false  # true: planned torques as effort (effort-interface controllers)
+    autostart: true           # false: a lifecycle manager drives ~/change_state
     diagnostics_period: 1.0
     # a stance is left when a contact moves more than stance_tolerance + stance_hysteresis
     # (m) from the held one; a reading within stance_tolerance of a recently held stance

@@ -80,13 +80,20 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
     "weight": ("margin", "edge weight of the search: distance, margin or bottleneck"),
     "alpha": (5.0, "exponent of the margin weight (-)"),
     "spacing": (planner.DEFAULT_SPACING, "largest joint-space step between waypoints (rad)"),
-    "wall_tolerance": (0.005, "largest distance of a contact from its wall or the plane (m)"),
+    "wall_tolerance": (0.005, "largest distance of a contact from its wall (m)"),
+    "plane_tolerance": (0.005, "largest distance from world's x-z plane (|y|, m) of a contact, "
+                               "a hold, a goal or a start; farther is refused"),
     "loop_tolerance": (0.002, "largest loop-closure error of joint_states angles (m)"),
     "build_timeout": (10.0, "how long a request waits for the FW being built (s)"),
     "map_resolution": (0.005, "cell size of ~/force_workspace and ~/get_force_workspace (m)"),
     "verify_samples": (32, "samples per segment when a plan is re-verified before sending"),
     "body_speed": (0.05, "largest body speed of a trajectory (m/s)"),
     "joint_speed": (0.5, "largest speed of a joint coordinate in a trajectory (rad/s)"),
+    "trajectory_effort": (False, "add the planned joint torques as effort to every "
+                                 "~/joint_trajectory point (for a controller with an effort "
+                                 "command interface); false: positions and velocities only"),
+    "autostart": (True, "configure and activate the lifecycle node at start (false: wait for "
+                        "a lifecycle manager on ~/change_state)"),
     "transfer_duration": (1.0, "time to place a limb at a stance transfer (s)"),
     "diagnostics_period": (1.0, "period of /diagnostics (s)"),
     "cache.capacity": (16, "FWs kept in memory (LRU)"),
@@ -122,7 +129,7 @@ INT_RANGES = {"pose": (1, 2), "depth": (0, MAX_DEPTH), "verify_samples": (1, 100
               "cache.max_files": (1, 1_000_000), "cache.max_bytes": (1 << 20, 1 << 40),
               "cache.max_file_bytes": (1 << 16, 1 << 34), "cache.memo_bytes": (1 << 20, 1 << 34)}
 POSITIVE = ("build_timeout", "map_resolution", "body_speed", "joint_speed", "spacing",
-            "wall_tolerance", "loop_tolerance", "diagnostics_period",
+            "wall_tolerance", "plane_tolerance", "loop_tolerance", "diagnostics_period",
             "climb.foothold_spacing", "climb.resolution", "climb.max_rise")
 #: Lower bounds of the size-like parameters (the work they make grows as 1/value or
 #: 1/value^2): joint-space step (rad), raster cells and foothold spacing (m), period (s).
@@ -173,6 +180,9 @@ class Settings:
     stance_hysteresis: float = 5e-4
     load_tolerance_force: float = 0.5
     load_tolerance_moment: float = 0.05
+    plane_tolerance: float = 0.005
+    trajectory_effort: bool = False
+    autostart: bool = True
 
     @property
     def cache_key(self) -> tuple:
@@ -322,7 +332,18 @@ def settings_from(values: Mapping[str, Any]) -> Settings:
         stance_hysteresis=float(values["stance_hysteresis"]),
         load_tolerance_force=float(values["load_tolerance_force"]),
         load_tolerance_moment=float(values["load_tolerance_moment"]),
+        plane_tolerance=float(values["plane_tolerance"]),
+        trajectory_effort=_flag(values, "trajectory_effort"),
+        autostart=_flag(values, "autostart"),
     )
+
+
+def _flag(values: Mapping[str, Any], name: str) -> bool:
+    """The boolean parameter ``name``; ParameterError for anything but true or false."""
+    v = values[name]
+    if not isinstance(v, bool):
+        raise ParameterError(name, v, "must be true or false")
+    return v
 
 
 def default_values() -> dict[str, Any]:
