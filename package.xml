@@ -21,6 +21,7 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
 
   <!-- The library and the CLI. clarabel (reference LP), dask/distributed (fws sweep
        executor dask) and ompl's Python bindings (benchmark baseline) have no rosdep key:

@@ -21,6 +21,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from lifecycle_msgs.srv import ChangeState, GetState
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.msg import Path as PathMsg
 from nav_msgs.srv import GetMap, GetPlan
@@ -74,15 +75,24 @@ class PlannerClient:
     name : str
         The client node's name.
     planner : str
-        The planner's namespace.
+        The planner's fully qualified name (its topics and services are under it).
+    namespace : str
+        The namespace of the planner and robot pair (``/robot1``): the planner is then
+        ``namespace + planner`` and the robot's topics (``stance``, ``joint_states``, ...)
+        are under ``namespace``; '' for the root.
     """
 
     def __init__(self, domain_id: int | None = None, name: str = "fws_client",
-                 planner: str = PLANNER) -> None:
+                 planner: str = PLANNER, namespace: str = "") -> None:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = Node(name, context=self.context)
+        ns = namespace.rstrip("/")
+        if ns and not ns.startswith("/"):
+            ns = f"/{ns}"
+        self.namespace = ns
+        planner = f"{ns}{planner}"
         self.planner = planner
         self.seen = Received()
         self._lock = threading.Lock()
@@ -94,8 +104,8 @@ class PlannerClient:
         self.map_client = n.create_client(GetMap, f"{planner}/get_force_workspace",
                                           qos_profile=deep)
         n.create_subscription(String, f"{planner}/status", self._on_status, QoSProfile(depth=100))
-        n.create_subscription(JointState, "/joint_states", self._keep("joint_states"), 10)
-        n.create_subscription(MultiDOFJointState, "/stance", self._on_stance, last)
+        n.create_subscription(JointState, f"{ns}/joint_states", self._keep("joint_states"), 10)
+        n.create_subscription(MultiDOFJointState, f"{ns}/stance", self._on_stance, last)
         n.create_subscription(OccupancyGrid, f"{planner}/force_workspace",
                               self._keep("force_workspace"), last)
         n.create_subscription(JointTrajectory, f"{planner}/joint_trajectory",
@@ -103,6 +113,8 @@ class PlannerClient:
         n.create_subscription(PathMsg, f"{planner}/body_path", self._keep("body_path"), last)
         n.create_subscription(MarkerArray, f"{planner}/markers", self._append("markers"), last)
         n.create_subscription(DiagnosticArray, "/diagnostics", self._keep("diagnostics"), 10)
+        self.change_state_client = n.create_client(ChangeState, f"{planner}/change_state")
+        self.get_state_client = n.create_client(GetState, f"{planner}/get_state")
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(n)
         self._thread = threading.Thread(target=self._spin, name="client-spin", daemon=True)
@@ -152,7 +164,7 @@ class PlannerClient:
     def publisher(self, topic: str, latched: bool = False) -> Publisher:
         """A publisher of the planner's input ``topic`` (a key of :data:`INPUTS`), reliable
         and 10 deep, or latched (the last message kept for late subscribers)."""
-        return self.node.create_publisher(INPUTS[topic], f"/{topic}",
+        return self.node.create_publisher(INPUTS[topic], f"{self.namespace}/{topic}",
                                           runtime.latched() if latched else 10)
 
     def hears_status(self) -> bool:
@@ -202,6 +214,23 @@ class PlannerClient:
     def get_map(self, timeout: float = 30.0) -> GetMap.Response:
         """Call ``~/get_force_workspace`` and wait for the answer."""
         return self.call(self.map_client, GetMap.Request(), timeout)
+
+    def change_state(self, label: str, timeout: float = 30.0) -> bool:
+        """Ask the planner's lifecycle for the transition ``label`` (``configure``,
+        ``activate``, ``deactivate``, ``cleanup``, ``shutdown``); whether it succeeded."""
+        if not self.change_state_client.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"{self.change_state_client.srv_name} not available")
+        req = ChangeState.Request()
+        req.transition.label = label
+        return bool(self.call(self.change_state_client, req, timeout).success)
+
+    def lifecycle_state(self, timeout: float = 30.0) -> str:
+        """The label of the planner's lifecycle state (``unconfigured``, ``inactive``,
+        ``active``, ``finalized``)."""
+        if not self.get_state_client.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"{self.get_state_client.srv_name} not available")
+        return str(self.call(self.get_state_client, GetState.Request(), timeout)
+                   .current_state.label)
 
     def status_after(self, start: int, needle: str, timeout: float = 10.0) -> str | None:
         """The first status line after index ``start`` containing ``needle``."""

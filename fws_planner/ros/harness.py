@@ -141,16 +141,20 @@ class Pair:
 
 def launch(logs: Path, planner_params: dict[str, object] | None = None,
            mock_params: dict[str, object] | None = None, mock: bool = True,
-           domain: int | None = None, client_name: str = "fws_test_client") -> Pair:
+           domain: int | None = None, client_name: str = "fws_test_client",
+           namespace: str = "") -> Pair:
     """Start the planner (cache under ``logs``/cache unless given), the mock if ``mock``,
-    and a client, on ``domain`` (the environment's if None); nothing is waited for."""
+    and a client, on ``domain`` (the environment's if None), both nodes in ``namespace``
+    (``-r __ns:=``; '' for the root); nothing is waited for."""
     env = ros_env(domain)
     params = {"cache.directory": str(logs / "cache"), **(planner_params or {})}
-    planner_ = start_process("fws_planner.node", ros_arguments(params), env,
+    remap = ["--ros-args", "-r", f"__ns:={namespace}"] if namespace else []
+    planner_ = start_process("fws_planner.node", [*ros_arguments(params), *remap], env,
                              logs / "planner.log", "planner")
-    mock_ = (start_process("fws_planner.mock_climber", ros_arguments(mock_params or {}), env,
+    mock_ = (start_process("fws_planner.mock_climber",
+                           [*ros_arguments(mock_params or {}), *remap], env,
                            logs / "mock.log", "mock") if mock else None)
-    client = PlannerClient(domain, name=client_name)
+    client = PlannerClient(domain, name=client_name, namespace=namespace)
     pids = {planner_.pid} | ({mock_.pid} if mock_ is not None else set())
     return Pair(planner_, mock_, client, logs, Path(str(params["cache.directory"])), pids)
 
@@ -165,10 +169,12 @@ def _ready(pair: Pair, ok: bool, what: str) -> Pair:
 
 def start_pair(logs: Path, planner_params: dict[str, object] | None = None,
                mock_params: dict[str, object] | None = None, timeout: float = 90.0,
-               domain: int | None = None, client_name: str = "fws_test_client") -> Pair:
-    """Start the planner, the mock climber and a client; wait until the planner serves a FW
-    and the mock's joint states arrive. RuntimeError (with the logs) otherwise."""
-    pair = launch(logs, planner_params, mock_params, True, domain, client_name)
+               domain: int | None = None, client_name: str = "fws_test_client",
+               namespace: str = "") -> Pair:
+    """Start the planner, the mock climber (both in ``namespace``) and a client; wait until
+    the planner serves a FW and the mock's joint states arrive. RuntimeError (with the
+    logs) otherwise."""
+    pair = launch(logs, planner_params, mock_params, True, domain, client_name, namespace)
     c = pair.client
     ok = (c.wait_for_services(timeout) and c.wait_for(lambda: c.snapshot("force_workspace"),
                                                       timeout)

@@ -7,6 +7,11 @@ Services: ``~/plan`` and ``~/plan_climb`` (nav_msgs/srv/GetPlan), ``~/get_force_
 local), ``~/body_path``, ``~/markers``, ``/diagnostics``, ``~/status``. docs/ros.md
 has the full table with every parameter (:mod:`fws_planner.ros.settings`).
 
+A managed (lifecycle) node: :mod:`fws_planner.ros.transitions` says what configure,
+activate, deactivate, cleanup and shutdown do; with ``autostart`` true (the default)
+:func:`main` takes it to active by itself, else a lifecycle manager drives it on
+``~/change_state``. A refused startup parameter ends the process with one line and exit 2.
+
 How it works. A stance or load message that changes the stance or the load starts a
 background FW build (:mod:`fws_planner.ros.worker`; the services and subscriptions run in
 their own callback groups on a multi-threaded executor, so they keep answering). Every
@@ -36,20 +41,17 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import OccupancyGrid, Path
-from nav_msgs.srv import GetMap, GetPlan
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState, MultiDOFJointState
 from std_msgs.msg import Header, String
-from trajectory_msgs.msg import JointTrajectory
-from visualization_msgs.msg import MarkerArray
 
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.exceptions import FwsError, InputError, PlanningError
+from fws_planner.planning.cache import FwCache
 from fws_planner.planning.stance import (
     WORLD,
     JointReading,
@@ -71,21 +73,22 @@ from fws_planner.ros.inputs import (
     stance_key,
 )
 from fws_planner.ros.runtime import (
+    guard_lifecycle_services,
     guarded,
-    latched,
     leave_promptly,
     reliable,
-    service_queue,
     spin_main,
 )
 from fws_planner.ros.services import PlanServices
 from fws_planner.ros.settings import (
     NODE_DEFAULTS,
+    Settings,
     declare_parameters,
     default_values,
     node_descriptor,
     settings_from,
 )
+from fws_planner.ros.transitions import Transitions
 from fws_planner.ros.worker import (
     Active,
     Builder,
@@ -112,26 +115,23 @@ MAX_WAITING = EXECUTOR_THREADS - 2
 RECENT_STANCES = 8
 
 
-class PlannerNode(PlanServices, Node):
-    """The ``fws_planner`` node (its services and plan publishing: :class:`PlanServices`)."""
+class PlannerNode(Transitions, PlanServices, LifecycleNode):
+    """The ``fws_planner`` lifecycle node: its transitions are :class:`Transitions`, its
+    services and plan publishing :class:`PlanServices`. Unconfigured it has only its
+    parameters, ``~/status``, ``/diagnostics`` and its lifecycle services."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        guard_lifecycle_services(self)
         declare_parameters(self, NODE_NAME, NODE_DEFAULTS, node_descriptor)
-        self.settings = settings_from(self._values())
-        self._cache = cache_of(self.settings)
+        self.autostart = bool(self.get_parameter("autostart").value)
+        self.settings: Settings = settings_from(default_values())  # until configure
+        self.configure_error: Exception | None = None  # why the last configure failed
+        self._cache: FwCache | None = None
         self._cv = threading.Condition()
         self._count_lock = threading.Lock()
-        self._stance: Stance | None = None
-        self._recent: list[Stance] = []
-        self._load: tuple[float, float, float] | None = None
-        self._good_load: tuple[float, float, float] | None = None
-        self._joint: JointReading | None = None
-        self._pose = self.settings.pose
-        self._climb_poses: dict[tuple, int] = {}
-        self._generation = 0
-        self._active: Active | None = None
-        self._build_error: tuple[int, str] | None = None
+        self._serving = False
+        self._reset_state()
         self._closing = False
         self._waiting = 0  # requests waiting in wait_active / _current_q (under _cv)
         self.counters = {"builds": 0, "cache_hits": 0, "cache_misses": 0, "stale_dropped": 0,
@@ -139,41 +139,35 @@ class PlannerNode(PlanServices, Node):
                          "bugs": 0}
         self.last_build_seconds = math.nan
         self.last_failure = ""
-        self._builder = Builder(self._build)
+        self._fault = ""  # the bug or failed build the diagnostics report, until a success
+        self._builder: Builder | None = None
         self._group_inputs = MutuallyExclusiveCallbackGroup()
         self._group_services = ReentrantCallbackGroup()
         self._group_timers = MutuallyExclusiveCallbackGroup()
-        self._create_interfaces()
-        self._diag_timer = self.create_timer(self.settings.diagnostics_period,
-                                             self.publish_diagnostics,
-                                             callback_group=self._group_timers)
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
-        self.say("info", f"fws_planner ready: waiting for a stance on "
-                         f"{self.resolve_topic_name('stance')}")
-
-    def _create_interfaces(self) -> None:
-        """The publishers, subscriptions and services of the node's interface."""
+        self._subscriptions_in: list[Any] = []
+        self._outputs: list[Any] = []
+        self._diag_timer: Any = None
+        # always there: the status lines and the diagnostics, in every state
         self.pub_status = self.create_publisher(String, "~/status", QoSProfile(depth=100))
-        self.pub_trajectory = self.create_publisher(JointTrajectory, "~/joint_trajectory",
-                                                    reliable())
-        self.pub_map = self.create_publisher(OccupancyGrid, "~/force_workspace", latched())
-        self.pub_body_path = self.create_publisher(Path, "~/body_path", latched())
-        # a late subscriber gets the FW's cells and the latest plan on top of them
-        self.pub_markers = self.create_publisher(MarkerArray, "~/markers", latched(4))
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics",
                                                      reliable())
-        for kind, topic, callback in ((MultiDOFJointState, "stance", self.on_stance),
-                                      (WrenchStamped, "load", self.on_load),
-                                      (JointState, "joint_states", self.on_joint_states)):
-            self.create_subscription(kind, topic, callback, reliable(),
-                                     callback_group=self._group_inputs)
-        requests = service_queue()
-        for kind, name, handler in ((GetPlan, "~/plan", self.srv_plan),
-                                    (GetPlan, "~/plan_climb", self.srv_plan_climb),
-                                    (GetMap, "~/get_force_workspace", self.srv_get_map)):
-            self.create_service(kind, name, handler, qos_profile=requests,
-                                callback_group=self._group_services)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+    def _reset_state(self) -> None:
+        """Forget the stance, load, joint state and FW (at construction and cleanup)."""
+        with self._cv:
+            self._stance: Stance | None = None
+            self._recent: list[Stance] = []
+            self._load: tuple[float, float, float] | None = None
+            self._good_load: tuple[float, float, float] | None = None
+            self._joint: JointReading | None = None
+            self._pose = self.settings.pose
+            self._climb_poses: dict[tuple, int] = {}
+            self._generation = getattr(self, "_generation", 0) + 1
+            self._active: Active | None = None
+            self._build_error: tuple[int, str] | None = None
+            self._cv.notify_all()
 
     # ------------------------------------------------------------- parameters
     def _values(self, changed: Sequence[Parameter] = ()) -> dict[str, Any]:
@@ -185,6 +179,8 @@ class PlannerNode(PlanServices, Node):
         return values
 
     def _validate_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        if not self.configured:  # configure validates them all together
+            return SetParametersResult(successful=True)
         try:
             settings_from(self._values(params))
         except Exception as exc:  # ParameterError, or anything else a value can cause
@@ -193,6 +189,8 @@ class PlannerNode(PlanServices, Node):
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params: list[Parameter]) -> None:
+        if not self.configured or self._cache is None:
+            return
         try:
             old = self.settings
             new = settings_from(self._values())
@@ -206,8 +204,8 @@ class PlannerNode(PlanServices, Node):
             if new.fw_key != old.fw_key or new.map_resolution != old.map_resolution:
                 with self._cv:
                     self._request_build_locked(f"parameters changed ({names})")
-            if new.diagnostics_period != old.diagnostics_period:
-                self._diag_timer.cancel()
+            if new.diagnostics_period != old.diagnostics_period and self._diag_timer:
+                self.destroy_timer(self._diag_timer)
                 self._diag_timer = self.create_timer(new.diagnostics_period,
                                                      self.publish_diagnostics,
                                                      callback_group=self._group_timers)
@@ -240,9 +238,12 @@ class PlannerNode(PlanServices, Node):
         self.say("warn", line)
 
     def count(self, key: str, n: int = 1) -> None:
-        """Add ``n`` to the counter ``key`` (under a lock: service threads count at once)."""
+        """Add ``n`` to the counter ``key`` (under a lock: service threads count at once).
+        A plan served ends the fault the diagnostics report."""
         with self._count_lock:
             self.counters[key] += n
+            if key == "plans_served":
+                self._fault = ""
 
     def counts(self) -> dict[str, int]:
         """A consistent copy of the counters."""
@@ -253,6 +254,7 @@ class PlannerNode(PlanServices, Node):
         """Report an unexpected exception (with its traceback in the log), and count it."""
         self.count("bugs")
         self.last_failure = f"{what}: internal error {type(exc).__name__}: {exc}"
+        self._fault = f"BUG in {self.last_failure}"
         try:
             self.get_logger().error("".join(traceback.format_exception(exc)).rstrip())
         except Exception:
@@ -279,16 +281,24 @@ class PlannerNode(PlanServices, Node):
             return True
 
     def diagnostics(self) -> list[Diagnostic]:
-        """The node's /diagnostics status: counters, cache statistics, build state."""
+        """The node's /diagnostics status: counters, cache statistics, build state.
+
+        The level says what holds now: ERROR while a bug or a failed FW build is the latest
+        news (until a FW is served or a plan answered), WARN when the node does not serve
+        (not active, no stance yet, building), OK otherwise. The status name is the node's
+        fully qualified name, so that namespaced planners stay apart."""
         with self._cv:
             active, stance, gen = self._active, self._stance, self._generation
-            building = self._builder.busy or (stance is not None and (
-                active is None or active.job.generation != gen))
+            building = (self._builder is not None and self._builder.busy) or (
+                stance is not None and (active is None or active.job.generation != gen))
+            serving, fault = self._serving, self._fault
         counts = self.counts()
         values = {k: str(v) for k, v in counts.items()}
-        values.update({f"fw_cache.{k}": str(v)
-                       for k, v in stats_dict(self._cache.stats).items()})
-        values.update(disk_dict(self._cache))
+        cache = self._cache
+        if cache is not None:
+            values.update({f"fw_cache.{k}": str(v) for k, v in stats_dict(cache.stats).items()})
+            values.update(disk_dict(cache))
+        values["lifecycle_state"] = self.lifecycle_state
         values["last_build_seconds"] = f"{self.last_build_seconds:.4f}"
         values["stance"] = stance.chart if stance else ""
         values["generation"] = str(gen)
@@ -296,12 +306,18 @@ class PlannerNode(PlanServices, Node):
         values["last_failure"] = self.last_failure
         if active is not None:
             values["feasible_cells"] = str(active.feasible)
-        level = OK if active is not None else WARN
-        if self.last_failure and counts["bugs"]:
-            level = ERROR
-        message = ("building" if building else "ready" if active else "waiting for a stance")
-        return [Diagnostic(f"{NODE_NAME}: force workspace", level, message, values,
-                           hardware_id=self.get_fully_qualified_name())]
+        if fault:
+            level, message = ERROR, fault
+        elif not serving:
+            level, message = WARN, f"{self.lifecycle_state}: not serving"
+        elif building:
+            level, message = WARN, "building"
+        elif active is None:
+            level, message = WARN, "waiting for a stance"
+        else:
+            level, message = OK, "ready"
+        name = self.get_fully_qualified_name()
+        return [Diagnostic(f"{name}: force workspace", level, message, values, hardware_id=name)]
 
     @guarded("diagnostics")
     def publish_diagnostics(self) -> None:
@@ -383,7 +399,7 @@ class PlannerNode(PlanServices, Node):
     # ------------------------------------------------------------- building
     def _request_build_locked(self, why: str) -> None:
         """A new generation and its build (the caller holds ``_cv``)."""
-        if self._stance is None:
+        if self._stance is None or self._builder is None:
             return
         self._generation += 1
         self._active = None
@@ -394,11 +410,15 @@ class PlannerNode(PlanServices, Node):
     def _build(self, job: Job) -> None:
         """The builder's work: build ``job`` and deliver it, or report why not."""
         try:
-            active = build_active(job, self._cache)
+            cache = self._cache
+            if cache is None:  # cleaned up under the build
+                return
+            active = build_active(job, cache)
         except Exception as exc:
             with self._cv:
                 if job.generation == self._generation:
                     self._build_error = (job.generation, f"{type(exc).__name__}: {exc}")
+                    self._fault = f"FW build for {job.stance.chart} failed: {exc}"
                     self._cv.notify_all()
             if isinstance(exc, FwsError):
                 self.refuse(f"FW build for {job.stance.chart}", exc)
@@ -441,6 +461,7 @@ class PlannerNode(PlanServices, Node):
                 self._good_load = job.load
             self._active = active
             self._build_error = None
+            self._fault = ""
             self._cv.notify_all()
         c = active.fw.stats.count
         note = "" if active.feasible else " (no feasible configuration in this stance)"
@@ -448,8 +469,12 @@ class PlannerNode(PlanServices, Node):
                          f"{c.get('infeasible', 0)} infeasible, {c.get('mixed', 0)} mixed cells, "
                          f"{'cache hit' if active.hit else 'built'} in {active.seconds:.3f} s"
                          f"{note}")
-        self.publish(self.pub_map, lambda: occupancy_to_msg(active.grid, self._header()))
+        self._publish_fw(active)
         self.publish_diagnostics()
+
+    def _publish_fw(self, active: Active) -> None:
+        """The latched outputs of a served FW: its map and its cells as markers."""
+        self.publish(self.pub_map, lambda: occupancy_to_msg(active.grid, self._header()))
         self.publish(self.pub_markers,
                      lambda: markers_to_msg(self.scene(active, cells=True), self._header()))
 
@@ -463,6 +488,9 @@ class PlannerNode(PlanServices, Node):
             while True:
                 if self._closing:
                     raise PlanningError("the node is shutting down", "shutdown")
+                if not self._serving:
+                    raise PlanningError(f"the planner is {self.lifecycle_state}, not active: "
+                                        "activate it on ~/change_state", "inactive")
                 if self._active is not None and self._active.job.generation == self._generation:
                     return self._active
                 if self._build_error is not None and self._build_error[0] == self._generation:
@@ -522,13 +550,26 @@ class PlannerNode(PlanServices, Node):
         """Stop the builder and release waiting requests (before destroy_node)."""
         with self._cv:
             self._closing = True
+            self._serving = False
             self._cv.notify_all()
-        self._builder.stop()
+        if self._builder is not None:
+            self._builder.stop()
+
+
+def make_node() -> PlannerNode:
+    """The planner node, configured and activated if its ``autostart`` parameter is true."""
+    node = PlannerNode()
+    if node.autostart:
+        node.start()
+    else:
+        node.say("info", "unconfigured: waiting for a lifecycle manager on "
+                         f"{node.get_fully_qualified_name()}/change_state (autostart false)")
+    return node
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the node until SIGINT or SIGTERM; the exit status."""
-    code = spin_main(PlannerNode, argv, threads=EXECUTOR_THREADS)
+    """Run the node until SIGINT or SIGTERM; the exit status (2: a parameter refused)."""
+    code = spin_main(make_node, argv, threads=EXECUTOR_THREADS, name=NODE_NAME)
     return leave_promptly(code, what=NODE_NAME)  # a plan in a service thread is abandoned
 
 

@@ -78,6 +78,42 @@ def guarded(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     return deco
 
 
+def guard_lifecycle_services(node: Node) -> None:
+    """Make the lifecycle services of ``node`` (an rclpy LifecycleNode) answer, never raise.
+
+    rclpy's ``~/change_state`` handler lets the RCLError of a transition that the current
+    state does not offer (``activate`` while unconfigured) escape into the executor, which
+    would end the node's spin; wrapped, such a request is answered ``success: false`` and
+    the refusal goes to ``node.refuse`` (the log and ``~/status``).
+    """
+    for attr in ("_service_change_state", "_service_get_state",
+                 "_service_get_available_states", "_service_get_available_transitions",
+                 "_service_get_transition_graph"):
+        srv = getattr(node, attr, None)
+        if srv is None:
+            continue
+        srv.callback = _answering(node, srv.callback, srv.srv_name)
+
+
+def _answering(node: Any, callback: Callable[[Any, Any], Any], name: str
+               ) -> Callable[[Any, Any], Any]:
+    @functools.wraps(callback)
+    def wrapper(request: Any, response: Any) -> Any:
+        try:
+            return callback(request, response)
+        except Exception as exc:
+            label = getattr(getattr(request, "transition", None), "label", "") or getattr(
+                getattr(request, "transition", None), "id", "")
+            state = getattr(node, "lifecycle_state", "?")
+            reason = f"transition {label!r} is not available in state {state!r} ({exc})"
+            if hasattr(node, "refuse"):
+                node.refuse(f"lifecycle request on {name}", FwsError(reason))
+            if hasattr(response, "success"):
+                response.success = False
+            return response
+    return wrapper
+
+
 def leave_promptly(code: int, grace: float = 1.0, what: str = "fws_planner") -> int:
     """``code``, once the process's other non-daemon threads are done; if some are still
     busy after ``grace`` s (a service thread in the middle of a long plan: the executor's
@@ -110,7 +146,7 @@ def leave_promptly(code: int, grace: float = 1.0, what: str = "fws_planner") -> 
 
 
 def spin_main(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
-              threads: int = 6) -> int:
+              threads: int = 6, name: str = "fws") -> int:
     """init, spin ``make_node()`` on a multi-threaded executor until SIGINT/SIGTERM, clean up.
 
     Parameters
@@ -121,6 +157,8 @@ def spin_main(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
         The command line (``sys.argv`` if None), ``--ros-args`` included.
     threads : int
         Threads of the executor.
+    name : str
+        The process's name in the line of a refused start.
 
     Returns
     -------
@@ -138,13 +176,20 @@ def spin_main(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except FwsError as exc:
-        print(f"{getattr(node, 'get_name', lambda: 'fws')()}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {exc}", file=sys.stderr)
         code = 2
+    except Exception:
+        # SIGINT shuts the context down under the executor, which may then fail ("context is
+        # not valid"): a shutdown, not an error. Anything else is a bug and says so.
+        if rclpy.ok():
+            raise
     finally:
-        if node is not None:
-            if hasattr(node, "close"):
-                node.close()
-            executor.shutdown(timeout_sec=0.5)
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with contextlib.suppress(Exception):  # the context may already be gone
+            if node is not None:
+                if hasattr(node, "close"):
+                    node.close()
+                executor.shutdown(timeout_sec=0.5)
+                node.destroy_node()
+        with contextlib.suppress(Exception):
+            rclpy.try_shutdown()
     return code

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 
 from fws_planner.core.params import ClimberParams, config_dir, load_yaml_file
@@ -142,6 +143,9 @@ MAX_TOLERANCES = {"stance_tolerance": 0.05, "stance_hysteresis": 0.05,
                   "load_tolerance_force": 1e3, "load_tolerance_moment": 1e2}
 CHOICES = {"left_elbow": ("down", "up"), "test": ("default", "paper"),
            "weight": planner.WEIGHTS}
+#: Parameters fixed for the node's life (``ros2 param set`` refuses them): the limb names
+#: name every stance and joint the node holds; autostart acts only at start.
+READ_ONLY = ("limbs", "autostart")
 
 
 # ----------------------------------------------------------------- validated values
@@ -448,7 +452,33 @@ def node_descriptor(name: str, doc: str) -> ParameterDescriptor:
         d.floating_point_range = [FloatingPointRange(from_value=1e-9, to_value=1e9)]
     if name in CHOICES:
         d.additional_constraints = f"one of {list(CHOICES[name])}"
+    d.read_only = name in READ_ONLY
     return d
+
+
+def declared_refusal(name: str, value: Any, builtin: Any) -> str:
+    """Why ``value`` given for parameter ``name`` (built-in default ``builtin``) was refused
+    when it was declared: the rule of :func:`settings_from` it breaks, or its type.
+
+    Examples
+    --------
+    >>> declared_refusal("depth", 99, 6)
+    'must be an integer in 0..12'
+    >>> declared_refusal("alpha", "x", 5.0)
+    "must be a float (got 'x')"
+    """
+    kind = type(builtin).__name__
+    if isinstance(builtin, list):
+        kind = f"list of {type(builtin[0]).__name__}" if builtin else "list"
+    if type(value) is not type(builtin) and not (isinstance(builtin, float)
+                                                 and type(value) is int):
+        return f"must be a {kind} (got {value!r})"
+    if name in INT_RANGES:
+        lo, hi = INT_RANGES[name]
+        return f"must be an integer in {lo}..{hi}"
+    if name in POSITIVE:
+        return "must be a positive finite number"
+    return f"refused by its descriptor (a {kind})"
 
 
 def declare_parameters(node: Node, node_name: str, defaults: Mapping[str, tuple[Any, str]],
@@ -459,7 +489,8 @@ def declare_parameters(node: Node, node_name: str, defaults: Mapping[str, tuple[
     Parameters
     ----------
     node : rclpy.node.Node
-        The node to declare them on.
+        The node to declare them on. A value from the command line that its descriptor
+        refuses (``-p depth:=99``) raises ParameterError, one line naming it.
     node_name : str
         Its section of config/fws_planner.yaml.
     defaults : mapping
@@ -471,5 +502,10 @@ def declare_parameters(node: Node, node_name: str, defaults: Mapping[str, tuple[
     schema = {f"robot.{k}": (v, ROBOT_DOC[k]) for k, v in ROBOT_DEFAULTS.items()}
     schema.update(defaults)
     for name, (default, doc) in schema.items():
-        node.declare_parameter(name, typed_like(shipped.get(name, default), default),
-                               descriptor(name, doc))
+        try:
+            node.declare_parameter(name, typed_like(shipped.get(name, default), default),
+                                   descriptor(name, doc))
+        except (InvalidParameterTypeException, InvalidParameterValueException):
+            given = node._parameter_overrides.get(name)  # the value the command line gave
+            value = given.value if given is not None else shipped.get(name, default)
+            raise ParameterError(name, value, declared_refusal(name, value, default)) from None

@@ -51,6 +51,8 @@ def start_node(cache_dir: Path | None = None, args: Sequence[str] | None = None,
     overrides += [Parameter(k, value=v) for k, v in params.items()]
     node = PlannerNode(context=ctx, parameter_overrides=overrides)
     node.rec = Recorded(node)
+    if node.autostart:  # as main() does
+        node.start()
     return node, ctx
 
 
