@@ -109,7 +109,7 @@ def _figure(args, spec, doc) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from fws_planner.cli.parser import params_from_args
-    from fws_planner.design.sweep import SweepSpec, parse_vary, run_sweep
+    from fws_planner.design.sweep import SweepSpec, load_for_resume, parse_vary, run_sweep
 
     varies = parse_vary(args.vary)
     _check(args, len(varies))
@@ -117,6 +117,9 @@ def run(args: argparse.Namespace) -> int:
                      elbow=args.elbow, resolution=args.resolution,
                      connectivity=args.connectivity, source=args.params)
     n = len(spec.points())
+    # every point of the file checked before anything is said or written: a tampered file
+    # is one line, exit 2, and left as it is
+    previous = load_for_resume(args.out, spec.header()) if args.resume else None
 
     def log(msg: str) -> None:
         print(msg, file=sys.stderr)
@@ -126,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = run_sweep(spec, args.out, executor=args.executor, scheduler=args.scheduler,
                            workers=args.workers, resume=args.resume,
-                           progress=not args.no_progress, log=log)
+                           progress=not args.no_progress, log=log, previous=previous)
     except KeyboardInterrupt:
         log(f"interrupted: the finished points are in {args.out}; rerun with --resume "
             f"to skip them")

@@ -22,7 +22,10 @@ The document (see :meth:`SweepSpec.header`) is rewritten atomically (temporary f
 the same directory, then ``os.replace``) after every finished point, so an interrupted
 sweep leaves a valid file with every finished point, and ``resume=True`` skips the
 points already in it (matched on their values; the file must be for the same
-parameters, pose, depth and measure settings).
+parameters, pose, depth and measure settings). Every point read back is checked before
+anything is written (:func:`check_point`: the sweep's keys, finite values on its grid,
+the fields of a computed point; no point twice): a tampered file is refused with one
+line naming the point and the key, and left as it is.
 
 Example
 -------
@@ -248,8 +251,127 @@ def evaluate_point(task: Mapping[str, Any]) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- the file
+#: The fields of a computed point (:func:`evaluate_point`) and what each must hold: ``area``
+#: a finite number >= 0 (m^2, m), ``real`` a finite number, ``positive`` a finite number
+#: > 0, ``count`` an integer >= 0, ``bounds`` [lower, upper] finite with lower <= upper,
+#: ``areas`` an object of finite numbers >= 0 by name, ``elbow`` the sweep's elbow.
+POINT_FIELDS = {
+    "values": "values", "feasible_area": "area", "feasible_fraction": "area",
+    "obstacles": "areas", "components": "count", "vertical_reach": "area",
+    "reachable_area": "area", "unresolved_area": "area", "small_components": "count",
+    "resolution": "positive", "elbow": "elbow", "unresolved_lens_area": "area",
+    "feasible_area_bounds": "bounds", "feasible_fraction_bounds": "bounds",
+    "leaves": "count", "seconds": "real",
+}
+
+
+def _real(x: Any) -> bool:
+    """Whether ``x`` is a finite JSON number (not a boolean)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _shown(x: Any, n: int = 60) -> str:
+    r = repr(x)
+    return r if len(r) <= n else r[: n - 3] + "..."
+
+
+def _field_problem(kind: str, x: Any, elbow: Any) -> str | None:
+    """What is wrong with the value ``x`` of a point field of ``kind``, or None."""
+    if kind == "count":
+        ok = isinstance(x, int) and not isinstance(x, bool) and x >= 0
+        return None if ok else "not an integer >= 0"
+    if kind == "bounds":
+        ok = (isinstance(x, list) and len(x) == 2 and all(_real(v) for v in x)
+              and x[0] <= x[1])
+        return None if ok else "not [lower, upper], two finite numbers, lower first"
+    if kind == "areas":
+        return None if isinstance(x, dict) else "not an object of areas by name"
+    if kind == "elbow":
+        return None if x == elbow else f"not this sweep's elbow {elbow!r}"
+    if not _real(x):
+        return "not a finite number"
+    if kind == "area" and x < 0:
+        return "negative"
+    if kind == "positive" and not x > 0:
+        return "not positive"
+    return None
+
+
+def grid_values(header: Mapping[str, Any]) -> dict[str, frozenset[float]]:
+    """The values of each varied key of the sweep of ``header`` (its ``vary``)."""
+    return {k: frozenset(float(v) for v in header["vary"][k]) for k in header["varied"]}
+
+
+def check_point(pt: Any, i: int, header: Mapping[str, Any],
+                values_of: Mapping[str, frozenset[float]] | None = None,
+                ) -> tuple[tuple[str, float], ...]:
+    """Check point ``i`` read back from a sweep file against the sweep of ``header``; its
+    :func:`point_key`. InputError (one line naming the point and the key) if it is not a
+    point this sweep computes: its values must be the sweep's varied keys, finite, each
+    one of the sweep's values of its key (``values_of``: :func:`grid_values` of
+    ``header`` if None); its other fields those of :data:`POINT_FIELDS`.
+
+    >>> spec = SweepSpec(ClimberParams.from_name("table1"), parse_vary(["i_nd=0.5,0.6"]))
+    >>> check_point({"values": {"i_nd": "0.5"}}, 3, spec.header())
+    Traceback (most recent call last):
+    ...
+    fws_planner.exceptions.InputError: points[3].values.i_nd is '0.5': not a finite number
+    """
+    where = f"points[{i}]"
+    if not isinstance(pt, dict):
+        raise InputError(f"{where} is {_shown(pt)}: not an object")
+    values_of = grid_values(header) if values_of is None else values_of
+    _check_values(pt.get("values"), where, list(header["varied"]), values_of)
+    values = pt["values"]
+    at = "the point " + ", ".join(f"{k}={float(values[k]):g}" for k in header["varied"])
+    for k in pt:
+        if k not in POINT_FIELDS:
+            raise InputError(f"{where}.{k}: not a field of a computed point ({at})")
+    for k, kind in POINT_FIELDS.items():
+        if k not in pt:
+            raise InputError(f"{where} ({at}) has no {k}, which every computed point has")
+        problem = None if kind == "values" else _field_problem(kind, pt[k], header["elbow"])
+        if problem is not None:
+            raise InputError(f"{where}.{k} is {_shown(pt[k])}: {problem} ({at})")
+        for name, area in pt[k].items() if kind == "areas" else ():
+            problem = _field_problem("area", area, None)
+            if problem is not None:
+                raise InputError(f"{where}.{k}.{name} is {_shown(area)}: {problem} ({at})")
+    return point_key(values)
+
+
+def _check_values(values: Any, where: str, keys: list[str],
+                  values_of: Mapping[str, frozenset[float]]) -> None:
+    """InputError unless ``values`` are the varied ``keys``, each finite and one of its
+    key's values in ``values_of``."""
+    if not isinstance(values, dict):
+        raise InputError(f"{where}.values is {_shown(values)}: not an object of "
+                         f"{', '.join(keys)}")
+    for k in values:
+        if k not in keys:
+            raise InputError(f"{where}.values.{k}: not a varied key of this sweep "
+                             f"({', '.join(keys)})")
+    for k in keys:
+        if k not in values:
+            raise InputError(f"{where}.values has no {k} (this sweep varies {', '.join(keys)})")
+        v = values[k]
+        if not _real(v):
+            raise InputError(f"{where}.values.{k} is {_shown(v)}: not a finite number")
+        if float(v) not in values_of[k]:
+            listed = sorted(values_of[k])
+            shown = ", ".join(f"{g:g}" for g in listed[:8])
+            more = ", ..." if len(listed) > 8 else ""
+            raise InputError(f"{where}.values.{k} = {v!r} is not on this sweep's grid "
+                             f"({k} = {shown}{more})")
+
+
 def load_for_resume(path: Path, header: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """Points of an earlier run of the same sweep in ``path`` ([] if there is no file)."""
+    """Points of an earlier run of the same sweep in ``path`` ([] if there is no file).
+
+    Every point is checked (:func:`check_point`; no point twice) before any is returned,
+    so a tampered file is refused (InputError, one line naming the point and the key)
+    before anything is written.
+    """
     path = Path(path)
     if not path.exists():
         return []
@@ -263,12 +385,19 @@ def load_for_resume(path: Path, header: Mapping[str, Any]) -> list[dict[str, Any
         if doc.get(key) != header.get(key):
             raise InputError(f"--resume: {path} was written with a different {key} "
                              f"({doc.get(key)!r}, now {header.get(key)!r}); use another --out")
-    points = []
-    for pt in doc["points"]:
-        if not isinstance(pt, dict) or not isinstance(pt.get("values"), dict):
-            raise InputError(f"--resume: {path} holds a point without 'values'")
-        points.append(pt)
-    return points
+    seen: dict[tuple, int] = {}
+    values_of = grid_values(header)
+    for i, pt in enumerate(doc["points"]):
+        try:
+            key = check_point(pt, i, header, values_of)
+        except InputError as exc:
+            raise InputError(f"--resume: {path}: {exc}; the file is left as it is (fix or "
+                             "remove that point, or use another --out)") from None
+        if key in seen:
+            raise InputError(f"--resume: {path}: points[{i}] has the values of "
+                             f"points[{seen[key]}]; the file is left as it is")
+        seen[key] = i
+    return list(doc["points"])
 
 
 @dataclass
@@ -350,8 +479,14 @@ def run_sweep(
     progress: bool = True,
     log: Callable[[str], None] | None = None,
     flush_seconds: float = 0.5,
+    previous: Sequence[Mapping[str, Any]] | None = None,
 ) -> SweepResult:
     """Run ``spec``, rewriting ``out`` as points finish; see the module docstring.
+
+    With ``resume``, the points of ``out`` are read and checked first
+    (:func:`load_for_resume`: a tampered file is refused, and left as it is, before
+    anything is written), or ``previous`` is taken as them: points the caller has already
+    read with :func:`load_for_resume` from ``out``.
 
     The file is rewritten after a finished point unless the last rewrite is younger than
     ``flush_seconds`` (a bound on the cost of rewriting a file of thousands of points
@@ -367,9 +502,9 @@ def run_sweep(
     order = {point_key(v): i for i, v in enumerate(grid_points)}
     done: dict[tuple, dict[str, Any]] = {}
     if resume:
-        for pt in load_for_resume(out, header):
-            done[point_key(pt["values"])] = pt
-    reused = sum(1 for k in done if k in order)
+        for pt in load_for_resume(out, header) if previous is None else previous:
+            done[point_key(pt["values"])] = dict(pt)
+    reused = len(done)
     todo = [v for v in grid_points if point_key(v) not in done]
 
     def document() -> dict[str, Any]:
