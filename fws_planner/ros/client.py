@@ -112,7 +112,7 @@ class PlannerClient:
                               self._append("trajectories"), 10)
         n.create_subscription(PathMsg, f"{planner}/body_path", self._keep("body_path"), last)
         n.create_subscription(MarkerArray, f"{planner}/markers", self._append("markers"), last)
-        n.create_subscription(DiagnosticArray, "/diagnostics", self._keep("diagnostics"), 10)
+        n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self.change_state_client = n.create_client(ChangeState, f"{planner}/change_state")
         self.get_state_client = n.create_client(GetState, f"{planner}/get_state")
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -133,6 +133,12 @@ class PlannerClient:
         with self._lock:
             self.seen.stance = msg
             self.seen.stances.append(msg)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        # /diagnostics is shared by every node: keep this planner's (named by its full name)
+        if any(st.name.startswith(f"{self.planner}:") for st in msg.status):
+            with self._lock:
+                self.seen.diagnostics = msg
 
     def _keep(self, attr: str) -> Callable[[Any], None]:
         def cb(msg) -> None:

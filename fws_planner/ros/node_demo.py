@@ -28,6 +28,8 @@ from msg_adapters.paths import Endpoint, PlanRequest, chart_path_from_msg
 
 #: The demo's goal: a body position in world (m), reachable from the mock's start.
 DEMO_GOAL = (0.15, 0.20)
+#: The namespace the demo moves its pair into (``-r __ns:=``), as a robot's launch would.
+DEMO_NAMESPACE = "/robot1"
 
 
 # ----------------------------------------------------------------- the demo
@@ -45,8 +47,9 @@ def summarise_plan(resp: GetPlan.Response) -> list[str]:
 
 
 def demo(out_dir: str | Path, goal: tuple[float, float] = DEMO_GOAL,
-         timeout: float = 60.0) -> list[str]:
-    """Start node + mock on a private domain, call ``~/plan`` once, shut both down.
+         timeout: float = 60.0, namespace: str = DEMO_NAMESPACE) -> list[str]:
+    """Start node + mock in ``namespace`` on a private domain, call ``~/plan`` once, shut
+    both down.
 
     The mock starts once the client hears ~/status, so that the node's lines about the
     mock's stance are among those shown.
@@ -59,6 +62,8 @@ def demo(out_dir: str | Path, goal: tuple[float, float] = DEMO_GOAL,
         The body goal in world (m).
     timeout : float
         Longest wait for each step (s).
+    namespace : str
+        The pair's namespace ('' for the root).
 
     Returns
     -------
@@ -69,19 +74,21 @@ def demo(out_dir: str | Path, goal: tuple[float, float] = DEMO_GOAL,
     out.mkdir(parents=True, exist_ok=True)
     domain = private_domain()
     env = ros_env(domain)
-    lines = [f"ROS demo: planner node + mock climber on ROS_DOMAIN_ID={domain}, DDS on loopback"]
+    lines = [f"ROS demo: planner node + mock climber in namespace {namespace or '/'} on "
+             f"ROS_DOMAIN_ID={domain}, DDS on loopback"]
+    remap = ["--ros-args", "-r", f"__ns:={namespace}"] if namespace else []
     t0 = time.monotonic()
     procs = [start_process("fws_planner.node",
-                           ros_arguments({"cache.directory": out / "fws_cache"}),
+                           [*ros_arguments({"cache.directory": out / "fws_cache"}), *remap],
                            env, out / "node.log", "planner")]
     try:
-        with PlannerClient(domain, name="fws_demo_client") as client:
+        with PlannerClient(domain, name="fws_demo_client", namespace=namespace) as client:
             if not client.wait_for_services(timeout):
                 raise RuntimeError("the planner's services did not appear")
             # the robot comes once ~/status is heard, so that its first lines are shown
             client.wait_for(client.hears_status, timeout)
-            procs.append(start_process("fws_planner.mock_climber", [], env, out / "mock.log",
-                                       "mock"))
+            procs.append(start_process("fws_planner.mock_climber", remap, env,
+                                       out / "mock.log", "mock"))
             client.wait_for(lambda: client.snapshot("joint_states")
                             and client.snapshot("force_workspace"), timeout)
             lines.append(f"  services up after {time.monotonic() - t0:.1f} s")
@@ -89,8 +96,8 @@ def demo(out_dir: str | Path, goal: tuple[float, float] = DEMO_GOAL,
             k = len(client.snapshot("status"))
             resp = client.plan(PlanRequest(None, Endpoint("world", *goal)), timeout)
             answered = time.monotonic() - t1
-            lines.append(f"~/plan from the current joint_states to body ({goal[0]:g}, "
-                         f"{goal[1]:g}) m in world answered in {answered:.3f} s")
+            lines.append(f"{client.planner}/plan from the current joint_states to body "
+                         f"({goal[0]:g}, {goal[1]:g}) m in world answered in {answered:.3f} s")
             lines += summarise_plan(resp)
             cp = chart_path_from_msg(resp.plan)
             client.status_after(k, "plan", 2.0)  # the node's line about it may come after

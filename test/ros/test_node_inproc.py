@@ -32,6 +32,7 @@ from fws_planner.ros.mock_climber import MOCK_DEFAULTS
 from fws_planner.ros.node_demo import DEMO_GOAL
 from fws_planner.ros.settings import NODE_DEFAULTS, ROBOT_DEFAULTS, default_values
 from msg_adapters.contacts import contacts_to_msg
+from msg_adapters.diagnostics import ERROR, OK
 from msg_adapters.joints import joint_state_to_msg
 from msg_adapters.paths import Endpoint, PlanRequest, plan_request_to_msg
 
@@ -168,9 +169,13 @@ def test_an_exception_inside_a_callback_does_not_escape(inproc, monkeypatch):
     monkeypatch.setattr(services_mod.planner, "plan", boom)
     resp = inproc.srv_plan(world_request(), GetPlan.Response())
     assert len(resp.plan.poses) == 0
+    (d,) = inproc.diagnostics()  # the bug is the latest news: ERROR, named by full name
+    assert d.level == ERROR and "BUG" in d.message and d.name == "/fws_planner: force workspace"
     monkeypatch.undo()
     assert inproc.wait_active().stance.h == 0.0  # the last good stance
     assert len(inproc.srv_plan(world_request(), GetPlan.Response()).plan.poses) >= 2
+    (d,) = inproc.diagnostics()  # the fault is gone: back to OK
+    assert d.level == OK and d.message == "ready"
 
 
 def test_parameters_refused_with_a_reason_and_robot_changes_rebuild(inproc):
