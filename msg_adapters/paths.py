@@ -11,6 +11,12 @@ Plan request: ``start`` and ``goal`` are :class:`Endpoint`: a frame (``world`` f
 position in m, a chart for joint coordinates in rad) and (x, y). An empty start frame
 means "from the current joint_states" (:data:`None`).
 
+Frames (design note, section 7): ``world`` is REP-103, z up, and the climber lives in its
+x-z plane. A body position, planar (x, y) as the library and :class:`Endpoint` speak it,
+is the world point (x, 0, z = y): body paths carry it so, and so must a GetPlan start or
+goal in ``world``; one farther than ``plane_tolerance`` (m) from the plane (|y|) is
+refused. Chart coordinates are no positions: q1, q2 stay position.x, .y.
+
 Example
 -------
 >>> from fws_planner.planning.chart_path import ChartPath
@@ -77,17 +83,23 @@ def body_path_to_msg(path: ChartPath, header: Header | None = None) -> Path:
         ps = PoseStamped()
         ps.header.frame_id = WORLD
         ps.header.stamp = time_from_seconds(p.t)
-        ps.pose.position = Point(x=float(p.body[0]), y=float(p.body[1]), z=0.0)
+        ps.pose.position = Point(x=float(p.body[0]), y=0.0, z=float(p.body[1]))
         msg.poses.append(ps)
     return msg
 
 
-def body_path_from_msg(msg: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 2) body positions (m) and (N,) times (s) of a body Path in ``world``."""
-    for ps in msg.poses:
+def body_path_from_msg(msg: Path, plane_tolerance: float = 0.005
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 2) planar body positions (m; world's x, z) and (N,) times (s) of a body Path in
+    ``world``; InputError for a pose in another frame or off world's x-z plane."""
+    for i, ps in enumerate(msg.poses):
         if ps.header.frame_id not in ("", WORLD):
             raise InputError(f"body path pose in frame {ps.header.frame_id!r}, not {WORLD!r}")
-    xy = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.poses],
+        y = float(ps.pose.position.y)
+        if not abs(y) <= plane_tolerance:
+            raise InputError(f"body path pose {i} at y={y:.4g} m is off the climbing plane, "
+                             f"world's x-z plane (plane_tolerance {plane_tolerance:g} m)")
+    xy = np.array([[ps.pose.position.x, ps.pose.position.z] for ps in msg.poses],
                   dtype=float).reshape(-1, 2)
     t = np.array([seconds_from_time(ps.header.stamp) for ps in msg.poses], dtype=float)
     return xy, t
@@ -96,8 +108,8 @@ def body_path_from_msg(msg: Path) -> tuple[np.ndarray, np.ndarray]:
 # ----------------------------------------------------------------- GetPlan requests
 @dataclass(frozen=True)
 class Endpoint:
-    """A start or goal: ``frame`` ``world`` (x, y = body position, m) or a chart (x, y = q1,
-    q2, rad)."""
+    """A start or goal: ``frame`` ``world`` (x, y = planar body position, m: world's x and
+    z) or a chart (x, y = q1, q2, rad)."""
 
     frame: str
     x: float
@@ -123,7 +135,8 @@ class PlanRequest:
     tolerance: float = 0.0
 
 
-def _endpoint(ps: PoseStamped, what: str, allow_empty: bool) -> Endpoint | None:
+def _endpoint(ps: PoseStamped, what: str, allow_empty: bool,
+              plane_tolerance: float = 0.005) -> Endpoint | None:
     frame = ps.header.frame_id
     if frame == "" and allow_empty:
         return None
@@ -134,14 +147,21 @@ def _endpoint(ps: PoseStamped, what: str, allow_empty: bool) -> Endpoint | None:
     if frame != WORLD and parse_chart(frame) is None:
         raise InputError(f"{what} in unknown frame {frame!r}: use {WORLD!r} (body position) "
                          "or a stance chart 'stance/<left limb>-<right limb>' (joint coordinates)")
-    return Endpoint(frame, float(pos.x), float(pos.y))
+    if frame != WORLD:  # joint coordinates q1, q2
+        return Endpoint(frame, float(pos.x), float(pos.y))
+    if abs(pos.y) > plane_tolerance:
+        raise InputError(f"{what} at y={pos.y:.4g} m is off the climbing plane, world's x-z "
+                         f"plane (plane_tolerance {plane_tolerance:g} m): a body position in "
+                         f"{WORLD!r} is (x, 0, z)")
+    return Endpoint(frame, float(pos.x), float(pos.z))
 
 
-def plan_request_from_msg(req: GetPlan.Request) -> PlanRequest:
+def plan_request_from_msg(req: GetPlan.Request, plane_tolerance: float = 0.005) -> PlanRequest:
     """The plan request of a GetPlan request; InputError on a non-finite number, an
-    unknown frame, an empty goal frame or a negative tolerance."""
-    goal = _endpoint(req.goal, "goal", allow_empty=False)
-    start = _endpoint(req.start, "start", allow_empty=True)
+    unknown frame, an empty goal frame, a start or goal in ``world`` farther than
+    ``plane_tolerance`` (m) from its x-z plane, or a negative tolerance."""
+    goal = _endpoint(req.goal, "goal", allow_empty=False, plane_tolerance=plane_tolerance)
+    start = _endpoint(req.start, "start", allow_empty=True, plane_tolerance=plane_tolerance)
     tol = float(req.tolerance)
     if not math.isfinite(tol) or tol < 0:
         raise InputError(f"tolerance {tol!r} must be a finite number >= 0")
@@ -152,7 +172,10 @@ def _pose(e: Endpoint | None) -> PoseStamped:
     ps = PoseStamped()
     if e is not None:
         ps.header.frame_id = e.frame
-        ps.pose.position = Point(x=float(e.x), y=float(e.y), z=0.0)
+        if e.is_world:  # a body position: world (x, 0, z)
+            ps.pose.position = Point(x=float(e.x), y=0.0, z=float(e.y))
+        else:
+            ps.pose.position = Point(x=float(e.x), y=float(e.y), z=0.0)
     return ps
 
 
