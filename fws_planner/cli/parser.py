@@ -22,7 +22,7 @@ from fws_planner.core.params import ClimberParams, parse_set_args
 from fws_planner.exceptions import FwsError
 
 #: Sub-commands, each a module ``fws_planner.cli.<name>``.
-COMMANDS = ("map", "sweep", "bench", "plan", "gait")
+COMMANDS = ("map", "sweep", "bench", "plan", "gait", "ros")
 
 
 class _Parser(argparse.ArgumentParser):
