@@ -28,8 +28,8 @@ def stuck(*args, **kwargs):
 class StuckNode(node_mod.PlannerNode):
     """The node, and a request sent to it once it is made."""
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
+    def start(self):
+        super().start()  # configured and active: the request is served
         threading.Thread(target=self._request, name="stuck-request").start()
 
     def _request(self):
