@@ -5,17 +5,24 @@ asserting what survived.
     dead the node keeps its last good stance, FW and joint state and keeps answering; when
     the new robot's state arrives it builds that stance's FW and plans from the new joint
     state, and the new mock executes the plan.
-(b) A FW build interrupted by a stance change (deep builds, so that one is running): the
-    stale build is dropped, never served - not to requests waiting for it, not on the
-    latched ~/force_workspace; every answer is the new stance's. (The in-process
-    test_node_integration.py::test_a_stale_build_is_dropped_never_served drives the same
-    logic with a slowed cache; this one has real builds and real messages.)
+(b) A FW build interrupted by a stance change: the stale build is dropped, never served -
+    not to requests waiting for it, not on the latched ~/force_workspace; every answer is
+    the new stance's. The node is gated_node.py: its build is held at a gate until the
+    test has published the new stance and its requests wait, so the build is interrupted
+    because the test says so, not because a deep build is slow. (The in-process
+    test_node_inproc.py::test_a_stale_build_is_dropped_never_served drives the same logic
+    with a gated cache; this one has real builds, a real process and real messages.)
 (c) Truncated, foreign, corrupted and wrong-version files in the node's cache directory:
     each detected (the log says why), rebuilt, not loaded (the map served equals the
     library's), and replaced by a sound file; a sound file next to them is a disk hit.
-(d) SIGINT to the node during a build: exit status 0 within a generous hang bound (the
-    2 s target is measured in benchmarks/bench_node.py), no process left, and every file
-    in the cache directory loads (or there is none), no temporary file left.
+(d) SIGINT to the node during a build (held at the gate before it starts, or computing
+    inside the tree build, again by gated_node.py) and right after one finished: exit
+    status 0 within a generous hang bound (the 2 s target is measured in
+    benchmarks/bench_node.py), no process left, and every file in the cache directory
+    loads (or there is none: a held build has written nothing), no temporary file left.
+
+No fixed sleeps: every wait is for something (a status line, a gate file, a diagnostics
+message of the node's own timer), with a timeout only as a hang bound.
 """
 
 from __future__ import annotations
@@ -23,11 +30,12 @@ from __future__ import annotations
 import json
 import os
 import signal
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from gated_node import start_gated
+from nav_msgs.srv import GetMap
 
 from fws_planner.core import margin
 from fws_planner.core.angles import wrapped_difference
@@ -49,8 +57,10 @@ from fws_planner.ros.harness import (
 )
 from fws_planner.ros.node_demo import DEMO_GOAL
 from fws_planner.ros.processes import leftover_processes, ros_arguments, ros_env, start_process
+from fws_planner.ros.settings import NODE_DEFAULTS
+from msg_adapters.diagnostics import diagnostics_from_msg
 from msg_adapters.grid import occupancy_from_body_map, occupancy_from_msg
-from msg_adapters.paths import Endpoint, PlanRequest, chart_path_from_msg
+from msg_adapters.paths import Endpoint, PlanRequest, chart_path_from_msg, plan_request_to_msg
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 
@@ -67,6 +77,16 @@ def alone_factory(tmp_path, launched):
         logs = logs or tmp_path
         logs.mkdir(parents=True, exist_ok=True)
         return launched(start_alone, logs, params, client_name="fws_fault_client")
+    return start
+
+
+@pytest.fixture
+def gated_factory(tmp_path, launched):
+    """start(mode, params) -> a Pair of gated_node.py alone (``pair.gate`` opens its builds)
+    and a client; everything started is stopped, even on failure."""
+
+    def start(mode: str, params: dict[str, object]) -> Pair:
+        return launched(start_gated, tmp_path, mode, params, client_name="fws_fault_client")
     return start
 
 
@@ -99,6 +119,23 @@ def mock_q(client, stance: Stance) -> np.ndarray:
         return np.full(2, np.nan)
 
 
+def plan_from_here_agrees(client) -> tuple[float, float] | None:
+    """The mock's last configuration the client has (rad), if a plan from the node's current
+    joint state starts there (1e-6 rad), else None."""
+    q = mock_q(client, START_STANCE)
+    cp = chart_path_from_msg(client.plan(PlanRequest(None, Endpoint("world", *START_BODY))).plan)
+    ok = cp.points and np.max(np.abs(wrapped_difference(cp.points[0].q, q))) < 1e-6
+    return (float(q[0]), float(q[1])) if ok and np.isfinite(q).all() else None
+
+
+def next_diagnostics(client, after, timeout: float = 10.0):
+    """The first /diagnostics message the client gets after the message ``after``."""
+    msg = client.wait_for(lambda: (m := client.snapshot("diagnostics")) is not after and m,
+                          timeout)
+    assert msg is not None and msg is not after, "no diagnostics from the node"
+    return msg
+
+
 def test_mock_killed_mid_trajectory_and_restarted(pair, tmp_path):
     c = pair.client
     fw0 = build_force_workspace(model_of(START_STANCE), depth=6)
@@ -112,17 +149,24 @@ def test_mock_killed_mid_trajectory_and_restarted(pair, tmp_path):
     # (1) SIGKILL mid-trajectory
     pair.mock.send(signal.SIGKILL)
     pair.mock.popen.wait(10)
-    time.sleep(0.3)  # the last joint states in flight
-    q_dead = mock_q(c, START_STANCE)
     assert joint_error(c) > 1e-3, "killed before it reached the goal"
     k = len(c.snapshot("status"))
-    time.sleep(1.5)  # longer than the mock's stance period: nothing more comes
+    # the last joint states still in flight: until the node plans from the one the client
+    # has last (the mock is dead: no newer one comes), instead of sleeping for them
+    agreed = c.wait_for(lambda: plan_from_here_agrees(c), 20, 0.1)
+    assert agreed, pair.logs_text()
+    q_dead = np.array(agreed)
+    # four of the node's diagnostics (every 0.5 s) with the mock dead: longer than its
+    # stance period (1 s), on the node's own clock; each one has the old stance, no build
+    seen = c.snapshot("diagnostics")
+    for _ in range(4):
+        seen = next_diagnostics(c, seen)
+        d = dict(diagnostics_from_msg(seen)[0].values)
+        assert d["stance"] == CHART and d["building"] == "False" and d["bugs"] == "0", d
 
     # ... the node keeps its last good stance, FW and joint state, and keeps answering
     assert pair.planner.alive()
     assert same_raster(c.get_map().map, map0)
-    d = c.diagnostic_values()
-    assert d["stance"] == CHART and d["building"] == "False" and d["bugs"] == "0"
     resp = c.plan(PlanRequest(None, Endpoint("world", *START_BODY)))  # from where it died
     cp = chart_path_from_msg(resp.plan)
     assert cp.points and np.max(np.abs(wrapped_difference(cp.points[0].q, q_dead))) < 1e-6
@@ -161,35 +205,50 @@ def test_mock_killed_mid_trajectory_and_restarted(pair, tmp_path):
 
 
 # ================================================================= (b) a stale build
-DEEP = 11  # ~1-3 s per build here: long enough to be interrupted
+def same_grid(a, b) -> bool:
+    return (a.data.shape == b.data.shape and np.array_equal(a.data, b.data)
+            and a.origin == pytest.approx(b.origin))
 
 
-def test_a_build_interrupted_by_a_stance_change_is_never_served(alone_factory):
-    a = alone_factory({"depth": DEEP, "build_timeout": 60.0, "diagnostics_period": 0.5})
-    c = a.client
+def test_a_build_interrupted_by_a_stance_change_is_never_served(gated_factory):
+    a = gated_factory("before", {"build_timeout": 120.0, "diagnostics_period": 0.5})
+    c, gate = a.client, a.gate
     old, new = Stance("limb1", "limb2", 0.0, 0.0), Stance("limb3", "limb2", 0.1, 0.13)
+    _fw, want = library_raster(new)
+    assert not same_grid(library_raster(old)[1], want)  # premise: the two maps differ
     k = a.publish_stance(old)
-    assert c.status_after(k, f"stance {old.chart}", 30) and c.status_after(k, "building FW", 5)
-    a.publish_stance(new)
+    assert gate.held(1) == old.chart, a.log()[-3000:]  # the old stance's build, held
+    k_new = a.publish_stance(new)
+    assert c.status_after(k_new, f"stance {new.chart}", 30), a.log()[-3000:]
     # requests made now wait; every answer must be the new stance's
-    maps = [c.get_map(timeout=90) for _ in range(2)]
-    plans = [c.plan(PlanRequest(Endpoint("world", 0.20, 0.25), Endpoint("world", 0.15, 0.30)),
-                    timeout=90)]
-    assert c.status_after(k, f"stale FW build for {old.chart} dropped", 30), a.log()[-3000:]
-    assert c.status_after(k, f"FW ready for {new.chart}", 30), a.log()[-3000:]
-    _fw, want = library_raster(new, depth=DEEP)
-    for m in maps:
-        assert same_raster(m.map, want)
+    w0 = gate.waiting()
+    futures = [c.map_client.call_async(GetMap.Request()) for _ in range(2)]
+    futures.append(c.plan_client.call_async(plan_request_to_msg(
+        PlanRequest(Endpoint("world", 0.20, 0.25), Endpoint("world", 0.15, 0.30)))))
+    assert gate.wait_waiting(w0 + len(futures)), a.log()[-3000:]  # all three wait there
+    gate.open(1)  # the old build goes on and finishes, superseded
+    assert c.status_after(k, f"stale FW build for {old.chart} dropped", 60), a.log()[-3000:]
+    assert gate.held(2) == new.chart, a.log()[-3000:]  # then the new stance's, held
+    assert not [f for f in futures if f.done()]  # nothing was answered from the old build
+    gate.open(2)
+    assert c.status_after(k, f"FW ready for {new.chart}", 60), a.log()[-3000:]
+    assert c.wait_for(lambda: all(f.done() for f in futures), 60), a.log()[-3000:]
+    for f in futures[:2]:
+        assert same_raster(f.result().map, want)
     assert c.wait_for(lambda: c.snapshot("force_workspace") is not None
                       and same_raster(c.snapshot("force_workspace"), want), 10)
-    for p in plans:
-        cp = chart_path_from_msg(p.plan)
-        assert cp.points and {q.chart for q in cp.points} == {new.chart}
-    time.sleep(1.0)
+    cp = chart_path_from_msg(futures[2].result().plan)
+    assert cp.points and {q.chart for q in cp.points} == {new.chart}
+    # two builds, each gave its one line (dropped, ready): no FW ready for the old stance
+    assert gate.builds() == 2
     lines = c.snapshot("status")[k:]
     assert not [s for s in lines if f"FW ready for {old.chart}" in s or "BUG" in s], lines
-    d = c.wait_for(lambda: c.diagnostic_values() or None, 5)
-    assert int(d["stale_dropped"]) >= 1 and d["stance"] == new.chart
+
+    def counted():
+        d = c.diagnostic_values()
+        return d if d.get("builds") == "2" else None
+    d = c.wait_for(counted, 10)
+    assert d and d["stale_dropped"] == "1" and d["stance"] == new.chart, d
     assert same_raster(c.get_map().map, want)  # and later still
 
 
@@ -284,24 +343,24 @@ def test_bad_files_in_the_cache_are_detected_rebuilt_and_not_loaded(alone_factor
 
 
 # ================================================================= (d) SIGINT during a build
-@pytest.mark.parametrize("delay", [0.2, 1.2, "ready"])
-def test_sigint_during_a_build_exits_cleanly_and_leaves_a_sound_cache(alone_factory, delay):
-    """SIGINT 0.2 s and 1.2 s into a build (it is still running), and as soon as the FW is
-    ready (its file just written: it must load)."""
-    depth = 12  # the deepest the node allows: the longest build, 2-4 s here
-    a = alone_factory({"depth": depth})
+@pytest.mark.parametrize("when", ["held before the build", "computing", "ready"])
+def test_sigint_during_a_build_exits_cleanly_and_leaves_a_sound_cache(gated_factory, when):
+    """SIGINT while a build is held at the gate before it starts, while it is computing
+    (inside the tree build, kept busy there by the gate), and as soon as the FW is ready
+    (its file just written: it must load)."""
+    a = gated_factory("computing" if when == "computing" else "before", {})
+    if when == "ready":
+        a.gate.open()
     stance = Stance("limb1", "limb2", 0.0, 0.02)
     k = a.publish_stance(stance)
-    assert a.client.status_after(k, "building FW", 30), a.log()[-3000:]
-    if delay == "ready":
+    if when == "ready":
         assert a.client.status_after(k, "FW ready", 60), a.log()[-3000:]
     else:
-        time.sleep(delay)
+        assert a.gate.held(1) == stance.chart, a.log()[-3000:]
     done = any("FW ready" in s for s in a.client.snapshot("status")[k:])
+    assert done == (when == "ready")
     code, seconds = a.planner.interrupt(signal.SIGINT)
-    when = "once the FW was ready" if delay == "ready" else f"{delay} s into the build"
-    print(f"SIGINT {when} (depth {depth}, FW ready before it: {done}): exit {code} after "
-          f"{seconds:.2f} s")
+    print(f"SIGINT {when}: exit {code} after {seconds:.2f} s")
     assert code == 0, a.log()[-3000:]
     assert seconds < 5.0  # a hang bound; benchmarks/bench_node.py measures the 2 s target
     assert not leftover_processes(a.pids)
@@ -309,8 +368,9 @@ def test_sigint_during_a_build_exits_cleanly_and_leaves_a_sound_cache(alone_fact
     files = sorted(a.cache.iterdir()) if a.cache.exists() else []
     check = FwCache(1, a.cache)
     model = model_of(stance)
+    depth = int(NODE_DEFAULTS["depth"][0])
     assert all(f == check.path_for(cache_key(model, depth)) for f in files), files
-    assert files or not done  # a FW served was written first
+    assert bool(files) == done  # a FW served was written first; a held build wrote nothing
     if files:
         fw, hit = check.get_or_build(model, depth)
         assert hit and check.stats.disk_hits == 1 and fw.stats.count["feasible"] > 0

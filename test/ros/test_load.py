@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 import pytest
+from gated_node import start_gated
 from nav_msgs.srv import GetMap
 
 from fws_planner.core.angles import wrapped_difference
@@ -91,26 +92,38 @@ def test_ten_clients_twenty_calls_each_every_answer_its_own(planner_alone):
 
 
 def test_a_burst_of_requests_during_a_build_is_answered_in_full(tmp_path, launched):
-    """60 calls fired during a deep build: each is answered - the new FW's map, or at once
-    an empty one with '(busy)' once MAX_WAITING requests wait - and inputs are still heard
+    """60 calls fired during a build: each is answered - the new FW's map, or at once an
+    empty one with '(busy)' once MAX_WAITING requests wait - and inputs are still heard
     while they wait (a bad joint state is refused before the FW is ready). Before the node
     bounded its waiting requests, they held every executor thread: the inputs starved, and
-    the requests beyond DDS's 10-deep queue were never answered."""
-    pair = launched(start_alone, tmp_path, {"depth": 12}, client_name="fws_load_client")
-    proc, client = pair.planner, pair.client
+    the requests beyond DDS's 10-deep queue were never answered.
+
+    The node is gated_node.py: the build is held at a gate until every call has reached
+    the node and the joint state was refused, so "during a build" does not depend on how
+    long a build takes (it was a depth-12 build)."""
+    pair = launched(start_gated, tmp_path, "before", {"build_timeout": 120.0},
+                    client_name="fws_load_client")
+    proc, client, gate = pair.planner, pair.client, pair.gate
+    gate.open(1)  # the first stance's FW at once
     assert serve_stance(pair, STANCE), proc.log()[-3000:]
+    first = occupancy_from_msg(client.get_map().map)
     pub = pair.stance_publisher()
     pub_js = client.publisher("joint_states")
     assert client.wait_for(lambda: pub_js.get_subscription_count() > 0, 30)
     k = len(client.snapshot("status"))
-    pub.publish(contacts_to_msg(list(Stance("limb1", "limb2", 0.0, 0.02).contacts(0.304))))
-    assert client.status_after(k, "building FW", 30)
-    done, futures = [], []
+    other = Stance("limb1", "limb2", 0.0, 0.02)
+    pub.publish(contacts_to_msg(list(other.contacts(0.304))))
+    assert gate.held(2) == other.chart, proc.log()[-3000:]  # its build under way, held
+    done, futures, w0 = [], [], gate.waiting()
     for _ in range(60):
         f = client.map_client.call_async(GetMap.Request())
         f.add_done_callback(done.append)
         futures.append(f)
+    assert gate.wait_waiting(w0 + len(futures)), (
+        f"{gate.waiting() - w0} of {len(futures)} calls reached the node\n{proc.log()[-3000:]}")
     pub_js.publish(joint_msg(["not_a_joint"], [0.0]))
+    assert client.status_after(k, "joint_states refused", 30), proc.log()[-3000:]
+    gate.open(2)
     assert client.wait_for(lambda: len(done) == len(futures), 90), (
         f"{len(done)} of {len(futures)} answered\n{proc.log()[-3000:]}")
     assert client.status_after(k, "FW ready", 30)  # said after the waiters are woken
@@ -122,6 +135,10 @@ def test_a_burst_of_requests_during_a_build_is_answered_in_full(tmp_path, launch
     served = [m for m in maps if m.data.size]
     busy = [s for s in lines if "get_force_workspace refused (busy)" in s]
     assert len(served) + len(busy) == len(futures), lines
-    assert MAX_WAITING - 2 <= len(served) < len(futures)
+    # every call was at the node while the build was held: exactly MAX_WAITING waited
+    assert len(served) == MAX_WAITING, (len(served), lines)
     assert all(m.origin == served[0].origin and np.array_equal(m.data, served[0].data)
                for m in served)
+    want = occupancy_from_msg(client.get_map().map)  # the new stance's, as served later
+    assert served[0].origin == want.origin and np.array_equal(served[0].data, want.data)
+    assert not (first.origin == want.origin and np.array_equal(first.data, want.data))
