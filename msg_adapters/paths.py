@@ -2,8 +2,9 @@
 
 Joint-space plan (design note, section 7): one pose per point; ``header.frame_id`` is the
 chart ``stance/<left>-<right>``, ``position.x``, ``.y`` the joint coordinates q1, q2 (rad),
-orientation identity, ``header.stamp`` the time from the start. A transfer is two
-consecutive poses in different charts.
+orientation identity, ``header.stamp`` the absolute time at which the robot is planned to
+be there: the plan's start (the node clock's) plus the time from the start. A transfer is
+two consecutive poses in different charts.
 
 Body path: the same points as body positions in ``world`` (m), for RViz.
 
@@ -34,6 +35,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
@@ -43,18 +45,22 @@ from fws_planner.exceptions import InputError
 from fws_planner.planning.chart_path import ChartPath
 from fws_planner.planning.stance import WORLD, parse_chart
 from fws_planner.planning.waypoint import Waypoint
-from msg_adapters.stamps import seconds_from_time, time_from_seconds
+from msg_adapters.stamps import seconds_between, time_after
 
 
-def chart_path_to_msg(path: ChartPath, header: Header | None = None) -> Path:
-    """The joint-space Path of ``path``; the Path's own frame is its first chart."""
+def chart_path_to_msg(path: ChartPath, header: Header | None = None,
+                      start: Time | float | None = None) -> Path:
+    """The joint-space Path of ``path``; the Path's own frame is its first chart. Each
+    pose's stamp is ``start`` (absolute, s; None: the header's stamp, 0 without a header)
+    plus its time from the start."""
     msg = Path()
     msg.header = header if header is not None else Header()
+    t0 = msg.header.stamp if start is None else start
     msg.header.frame_id = path.points[0].chart if path.points else ""
     for p in path.points:
         ps = PoseStamped()
         ps.header.frame_id = p.chart
-        ps.header.stamp = time_from_seconds(p.t)
+        ps.header.stamp = time_after(t0, p.t)
         z = float(p.q[2]) if len(p.q) > 2 else 0.0
         ps.pose.position = Point(x=float(p.q[0]), y=float(p.q[1]), z=z)
         ps.pose.orientation = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
@@ -62,33 +68,39 @@ def chart_path_to_msg(path: ChartPath, header: Header | None = None) -> Path:
     return msg
 
 
-def chart_path_from_msg(msg: Path) -> ChartPath:
-    """Charts, q and times of a joint-space Path (other fields unknown: NaN)."""
+def chart_path_from_msg(msg: Path, start: Time | None = None) -> ChartPath:
+    """Charts, q and times from the start (s) of a joint-space Path (other fields unknown:
+    NaN); the start is ``start`` (absolute), or the first pose's stamp if None."""
     pts = []
+    t0 = start if start is not None or not msg.poses else msg.poses[0].header.stamp
     for i, ps in enumerate(msg.poses):
         if parse_chart(ps.header.frame_id) is None:
             raise InputError(f"pose {i} in frame {ps.header.frame_id!r} is not a stance chart")
         pos = ps.pose.position
         pts.append(Waypoint((float(pos.x), float(pos.y)), chart=ps.header.frame_id,
-                            t=seconds_from_time(ps.header.stamp)))
+                            t=seconds_between(ps.header.stamp, t0)))
     return ChartPath(tuple(pts))
 
 
-def body_path_to_msg(path: ChartPath, header: Header | None = None) -> Path:
-    """Body positions of ``path`` in ``world`` (stamps: time from the start)."""
+def body_path_to_msg(path: ChartPath, header: Header | None = None,
+                     start: Time | float | None = None) -> Path:
+    """Body positions of ``path`` in ``world``, each pose stamped with the absolute time the
+    body is planned to be there: ``start`` (s; None: the header's stamp, 0 without a
+    header) plus its time from the start."""
     msg = Path()
     msg.header = header if header is not None else Header()
+    t0 = msg.header.stamp if start is None else start
     msg.header.frame_id = WORLD
     for p in path.points:
         ps = PoseStamped()
         ps.header.frame_id = WORLD
-        ps.header.stamp = time_from_seconds(p.t)
+        ps.header.stamp = time_after(t0, p.t)
         ps.pose.position = Point(x=float(p.body[0]), y=0.0, z=float(p.body[1]))
         msg.poses.append(ps)
     return msg
 
 
-def body_path_from_msg(msg: Path, plane_tolerance: float = 0.005
+def body_path_from_msg(msg: Path, plane_tolerance: float = 0.005, start: Time | None = None,
                        ) -> tuple[np.ndarray, np.ndarray]:
     """(N, 2) planar body positions (m; world's x, z) and (N,) times (s) of a body Path in
     ``world``; InputError for a pose in another frame or off world's x-z plane."""
@@ -101,7 +113,8 @@ def body_path_from_msg(msg: Path, plane_tolerance: float = 0.005
                              f"world's x-z plane (plane_tolerance {plane_tolerance:g} m)")
     xy = np.array([[ps.pose.position.x, ps.pose.position.z] for ps in msg.poses],
                   dtype=float).reshape(-1, 2)
-    t = np.array([seconds_from_time(ps.header.stamp) for ps in msg.poses], dtype=float)
+    t0 = start if start is not None or not msg.poses else msg.poses[0].header.stamp
+    t = np.array([seconds_between(ps.header.stamp, t0) for ps in msg.poses], dtype=float)
     return xy, t
 
 
