@@ -31,8 +31,13 @@ ROUNDS = 3
 
 
 def _pairs(tmp_path, launched, domain):
-    return [launched(start_pair, tmp_path / ns.strip("/"), domain=domain, namespace=ns,
-                     client_name=f"client_{ns.strip('/')}") for ns in NAMESPACES]
+    pairs = []
+    for ns in NAMESPACES:
+        logs = tmp_path / ns.strip("/")
+        logs.mkdir(parents=True, exist_ok=True)
+        pairs.append(launched(start_pair, logs, domain=domain, namespace=ns,
+                              client_name=f"client_{ns.strip('/')}"))
+    return pairs
 
 
 def _joints(pair) -> np.ndarray:
