@@ -68,8 +68,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--png", type=Path, required=True, metavar="FILE.png",
                    help="write the map here")
     m.add_argument("--sheet", choices=("elbow_down", "elbow_up"),
-                   help="the left limb's elbow the map is for; refused if the node serves "
-                        "the other (its left_elbow parameter); default: the node's")
+                   help="the left limb's elbow the map is for (default: the sheet of the "
+                        "node's left_elbow parameter, from ~/get_force_workspace; the other "
+                        "from the latched ~/force_workspace/<sheet> if the node publishes it)")
     _common(m)
     s = actions.add_parser("status", help="print the planner's ~/status lines as they come")
     stop = s.add_mutually_exclusive_group()
@@ -187,13 +188,13 @@ def _plan(ex: Any, args: argparse.Namespace, goal: tuple[float, float],
 def _map(ex: Any, args: argparse.Namespace) -> int:
     from fws_planner.ros.executive import save_map_png
 
-    grid, sheet = ex.fetch_map(args.sheet)
+    answer = ex.fetch_map(args.sheet)
+    grid, where = answer.grid, answer.source
     ny, nx = grid.data.shape
-    where = f"{ex.planner}/get_force_workspace"
-    sheet_text = sheet.replace("_", " ") if sheet else "sheet not known"
-    info = {"planner": ex.planner, "frame": "world", "axes": "x, z", "width": nx,
-            "height": ny, "resolution": grid.resolution, "origin": list(grid.origin),
-            "sheet": sheet}
+    sheet_text = answer.sheet.replace("_", " ") if answer.sheet else "sheet not known"
+    info = {"planner": ex.planner, "source": where, "frame": "world", "axes": "x, z",
+            "width": nx, "height": ny, "resolution": grid.resolution,
+            "origin": list(grid.origin), "sheet": answer.sheet}
     save_map_png(grid, args.png, f"{where} (left {sheet_text}), {nx} x {ny} cells of "
                                  f"{grid.resolution:g} m",
                  {"Software": "fws ros map", "fws_map": json.dumps(info)})

@@ -33,11 +33,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetMap
 from rcl_interfaces.srv import GetParameters
 
 from fws_planner.exceptions import InputError
 from fws_planner.planning.stance import WORLD
+from fws_planner.ros import runtime
 from fws_planner.ros.client import PlannerClient
 from msg_adapters.grid import OccupancyData, occupancy_from_msg
 from msg_adapters.paths import (
@@ -89,6 +91,26 @@ class EmptyAnswerError(ExecutiveError):
 def domain_text() -> str:
     """``ROS_DOMAIN_ID=<id>`` of the environment (``0``, rclpy's default, if unset)."""
     return f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '') or '0'}"
+
+
+@dataclass(frozen=True)
+class MapAnswer:
+    """A force workspace the planner gave.
+
+    Attributes
+    ----------
+    grid : OccupancyData
+        The raster: origin (x, z) in ``world`` (m), cells of ``resolution`` m; 0 feasible,
+        100 obstacle or out of reach, -1 mixed / unknown.
+    sheet : str or None
+        ``elbow_down`` or ``elbow_up`` (None if the planner's parameters did not say).
+    source : str
+        The service or topic it came from.
+    """
+
+    grid: OccupancyData
+    sheet: str | None
+    source: str
 
 
 @dataclass
@@ -241,21 +263,21 @@ class Executive:
         finally:
             self.client.node.destroy_client(cl)
 
-    def fetch_map(self, sheet: str | None = None) -> tuple[OccupancyData, str | None]:
+    def fetch_map(self, sheet: str | None = None) -> MapAnswer:
         """The planner's force workspace in body space and its sheet.
 
         Parameters
         ----------
         sheet : str, optional
-            ``elbow_down`` or ``elbow_up``: the sheet wanted (InputError if the planner
-            serves the other one); None: the one it serves.
+            ``elbow_down`` or ``elbow_up``: the sheet wanted; None: the one the planner
+            serves on ``~/get_force_workspace`` (its ``left_elbow`` parameter's). The other
+            sheet comes from the latched ``~/force_workspace/<sheet>`` if the planner
+            publishes it (InputError if not).
 
         Returns
         -------
-        (OccupancyData, str or None)
-            The raster (origin (x, z) in ``world``, m; cells of ``resolution`` m; 0
-            feasible, 100 obstacle or out of reach, -1 mixed / unknown) and the sheet (None
-            if the planner's parameters did not say).
+        MapAnswer
+            The raster, its sheet and where it came from.
 
         Raises
         ------
@@ -265,13 +287,32 @@ class Executive:
         first = self._ready(self.client.map_client, what)
         serves = self.node_sheet()
         if sheet is not None and serves is not None and serves != sheet:
-            raise InputError(f"{self.planner} serves the {serves} sheet, not {sheet}: set its "
-                             f"left_elbow parameter to {SHEETS[sheet]!r} for the other one")
+            msg = self._latched_sheet(sheet)
+            if msg is None:
+                raise InputError(f"{self.planner} serves the {serves} sheet, not {sheet}, and "
+                                 f"publishes no {self.planner}/force_workspace/{sheet}: set "
+                                 f"its left_elbow parameter to {SHEETS[sheet]!r} for it")
+            return MapAnswer(occupancy_from_msg(msg), sheet,
+                             f"{self.planner}/force_workspace/{sheet}")
         resp = self._call(self.client.map_client, GetMap.Request(), what)
-        grid = occupancy_from_msg(resp.map)
-        if grid.data.size == 0:
+        if not resp.map.data:  # the empty answer of a refusal (no stance, inactive, ...)
             raise EmptyAnswerError(self.reason(first, what))
-        return grid, serves if serves is not None else sheet
+        return MapAnswer(occupancy_from_msg(resp.map), serves if serves is not None else sheet,
+                         f"{self.planner}/{what}")
+
+    def _latched_sheet(self, sheet: str) -> OccupancyGrid | None:
+        """The last non-empty grid on ``~/force_workspace/<sheet>`` (latched), or None if
+        nothing is published there within :data:`AFTER_ANSWER` s."""
+        got: list[OccupancyGrid] = []
+        node = self.client.node
+        sub = node.create_subscription(OccupancyGrid, f"{self.planner}/force_workspace/{sheet}",
+                                       got.append, runtime.latched())
+        try:
+            ok = self.client.wait_for(lambda: any(m.data for m in got),
+                                      min(AFTER_ANSWER, self.remaining()))
+            return next((m for m in reversed(got) if m.data), None) if ok else None
+        finally:
+            node.destroy_subscription(sub)
 
     # ----------------------------------------------------------------- status
     def stream_status(self, write: Callable[[str], None], count: int | None = None,

@@ -177,6 +177,7 @@ def test_map_png_is_the_nodes_grid_in_world_metres(pair, tmp_path):
     assert info["resolution"] == pytest.approx(grid.resolution)
     assert info["origin"] == pytest.approx(list(grid.origin))
     assert info["sheet"] == "elbow_down" and info["planner"] == "/fws_planner"
+    assert info["source"] == "/fws_planner/get_force_workspace"
     # each cell is drawn at its place, z up: the centre pixel of a cell has its colour
     want = {0: palette.CATEGORY_COLOURS[2], 100: palette.CATEGORY_COLOURS[1],
             -1: palette.CATEGORY_COLOURS[3]}
@@ -190,13 +191,23 @@ def test_map_png_is_the_nodes_grid_in_world_metres(pair, tmp_path):
 
 @pytest.mark.ros
 @pytest.mark.timeout(300)
-def test_map_of_the_other_sheet_is_refused(pair, tmp_path):
-    proc = fws("map", "--png", str(tmp_path / "m.png"), "--sheet", "elbow_up",
-               "--timeout", "60")
-    assert proc.returncode == 2, proc.stderr
+def test_map_of_the_other_sheet_comes_from_its_topic_or_is_refused(pair, tmp_path):
+    png, topic = tmp_path / "m.png", "/fws_planner/force_workspace/elbow_up"
+    c = pair.client
+    published = c.wait_for(lambda: c.node.count_publishers(topic) > 0, 3)
+    proc = fws("map", "--png", str(png), "--sheet", "elbow_up", "--timeout", "60")
     err = err_lines(proc)
-    assert len(err) == 1 and "serves the elbow_down sheet, not elbow_up" in err[0], err
-    assert not (tmp_path / "m.png").exists()
+    if published:  # a node that publishes every sheet: the map is that sheet's
+        from PIL import Image
+
+        assert proc.returncode == 0, proc.stderr
+        with Image.open(png) as im:
+            info = json.loads(im.text["fws_map"])
+        assert info["sheet"] == "elbow_up" and info["source"] == topic
+    else:  # the node serves its left_elbow sheet only
+        assert proc.returncode == 2, proc.stderr
+        assert len(err) == 1 and "serves the elbow_down sheet, not elbow_up" in err[0], err
+        assert not png.exists()
 
 
 @pytest.mark.ros
@@ -244,6 +255,26 @@ def test_climb_to_a_body_goal(pair, tmp_path):
         assert wps[i]["chart"] != wps[i + 1]["chart"]
         assert wps[i]["body"] == pytest.approx(wps[i + 1]["body"], abs=1e-6)
     assert wps[-1]["body"] == pytest.approx(list(goal), abs=1e-6)
+
+
+@pytest.mark.ros
+@pytest.mark.timeout(300)
+def test_an_inactive_planner_answers_empty_with_its_reason(pair, tmp_path):
+    c = pair.client
+    idle(pair)
+    assert c.change_state("deactivate"), pair.logs_text()
+    try:
+        plan = fws("plan", "--goal", *map(str, GOAL), "--timeout", "60")
+        fw = fws("map", "--png", str(tmp_path / "m.png"), "--timeout", "60")
+    finally:
+        assert c.change_state("activate"), pair.logs_text()
+    for proc, what in ((plan, "plan"), (fw, "map")):
+        assert proc.returncode == EMPTY_ANSWER, proc.stderr
+        err = err_lines(proc)
+        assert len(err) == 1 and err[0].startswith(f"fws ros {what}: "), err
+        assert "refused (inactive)" in err[0], err
+    assert not (tmp_path / "m.png").exists()
+    assert c.wait_for(lambda: c.diagnostic_values().get("lifecycle_state") == "active", 60)
 
 
 @pytest.mark.ros
