@@ -232,7 +232,8 @@ class PlanServices:
             bodies = np.array([p.body for p in cp.points], dtype=float)
             transfers = np.array([cp.points[i].body for i in cp.transfers()],
                                  dtype=float).reshape(-1, 2)
-            scene = self.scene(active, path=bodies, transfers=transfers)
+            scene = self.scene(active, path=bodies, transfers=transfers).with_path_sheets(
+                active.sheets([p.q for p in cp.points]))
             self.pub_markers.publish(markers_to_msg(scene, self._header(), clear=False))
 
     def scene(self, active: Active, path: np.ndarray | None = None,

@@ -83,7 +83,7 @@ def test_bad_times_are_refused(t):
 
 # ----------------------------------------------------------------- stance
 def test_contacts_round_trip_with_and_without_forces():
-    plain = [Contact("limb1", (0.0, 0.1, 0.0)), Contact("limb2", (0.304, 0.25, 0.001))]
+    plain = [Contact("limb1", (0.0, 0.1, 0.0)), Contact("limb2", (0.304, 0.25, 0.0))]
     msg = contacts_to_msg(plain)
     assert isinstance(msg, MultiDOFJointState) and msg.header.frame_id == "world"
     assert list(msg.joint_names) == ["limb1", "limb2"] and len(msg.wrench) == 0
@@ -91,7 +91,7 @@ def test_contacts_round_trip_with_and_without_forces():
     forced = [Contact("limb1", (0.0, 0.1, 0.0), (10.0, 5.0, 0.0)),
               Contact("limb3", (0.304, 0.2, 0.0), (-10.0, 30.0, 0.0))]
     msg = contacts_to_msg(forced)
-    assert len(msg.wrench) == 2 and msg.wrench[1].force.y == 30.0
+    assert len(msg.wrench) == 2 and msg.wrench[1].force.z == 30.0  # planar y is world z
     assert contacts_from_msg(msg) == forced
     mixed = [forced[0], plain[1]]  # not every force known: none is sent
     assert all(c.force is None for c in contacts_from_msg(contacts_to_msg(mixed)))
@@ -115,12 +115,12 @@ def test_malformed_stance_messages_are_refused():
 
 
 # ----------------------------------------------------------------- load
-def test_load_round_trip_and_out_of_plane_parts_ignored():
+def test_load_round_trip_and_out_of_plane_noise_ignored():
     assert load_from_msg(load_to_msg((1.5, -37.81, 0.25))) == (1.5, -37.81, 0.25)
     msg = load_to_msg((0.0, -10.0, 0.0))
     assert isinstance(msg, WrenchStamped) and msg.header.frame_id == "world"
-    msg.wrench.force.z = 99.0
-    msg.wrench.torque.x = 3.0
+    msg.wrench.force.y = 0.4  # within force_tolerance (0.5 N); world y leaves the plane
+    msg.wrench.torque.x = 0.03  # within moment_tolerance (0.05 N m)
     assert load_from_msg(msg) == (0.0, -10.0, 0.0)
     msg.header.frame_id = ""
     assert load_from_msg(msg) == (0.0, -10.0, 0.0)
@@ -342,7 +342,8 @@ def test_occupancy_grids_round_trip(table1_map):
     msg = occupancy_to_msg(g)
     assert isinstance(msg, OccupancyGrid) and msg.header.frame_id == "world"
     assert (msg.info.height, msg.info.width) == g.data.shape
-    assert msg.info.origin.orientation.w == 1.0
+    o = msg.info.origin.orientation  # upright in world's x-z plane: +90 degrees about x
+    assert (o.x, o.y, o.z, o.w) == pytest.approx((math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)))
     # row-major from the lower-left cell, x fastest
     assert list(msg.data[: g.data.shape[1]]) == g.data[0].tolist()
     back = occupancy_from_msg(msg)
