@@ -205,24 +205,27 @@ def serve_stance(pair: Pair, stance: Stance = START_STANCE, timeout: float = 60.
 def stance_msg(points: list[tuple[str, tuple[float, float, float]]], frame: str = "world",
                n_transforms: int | None = None) -> MultiDOFJointState:
     """A stance message of (limb, contact point (m)), possibly malformed (``n_transforms``
-    other than the number of names)."""
+    other than the number of names). Each point is planar, (x, height, off the plane) as
+    the library's :class:`~fws_planner.planning.stance.Contact` has it; the message
+    carries it in REP-103 ``world``, (x, off the plane, height)."""
     msg = MultiDOFJointState()
     msg.header.frame_id = frame
     msg.joint_names = [n for n, _ in points]
     pts = [p for _, p in points][: n_transforms if n_transforms is not None else None]
     for p in pts:
         tr = Transform()
-        tr.translation = Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+        tr.translation = Vector3(x=float(p[0]), y=float(p[2]), z=float(p[1]))
         msg.transforms.append(tr)
     return msg
 
 
 def load_msg(fx: float, fy: float, mz: float = 0.0, frame: str = "world") -> WrenchStamped:
-    """A load message: force (N) and moment (N m) on the body."""
+    """A load message: the planar force (N) and moment (N m) on the body, in REP-103
+    ``world``: force (fx, 0, fy), torque (0, -mz, 0)."""
     msg = WrenchStamped()
     msg.header.frame_id = frame
-    msg.wrench.force = Vector3(x=float(fx), y=float(fy), z=0.0)
-    msg.wrench.torque = Vector3(x=0.0, y=0.0, z=float(mz))
+    msg.wrench.force = Vector3(x=float(fx), y=0.0, z=float(fy))
+    msg.wrench.torque = Vector3(x=0.0, y=0.0 - float(mz), z=0.0)
     return msg
 
 
@@ -414,11 +417,13 @@ def storm_items(rng: random.Random, n: int) -> list[tuple[str, Any, bool]]:
 
 def _request(frame: str, x: float, y: float, tolerance: float = 0.0,
              start: tuple[float, float] | None = None) -> GetPlan.Request:
-    """A ~/plan request to a goal in ``frame``, possibly malformed."""
+    """A ~/plan request to a goal in ``frame``, possibly malformed: (x, y) a planar body
+    position in ``world`` (sent as world (x, 0, y)), joint coordinates in a chart."""
     req = plan_request_to_msg(PlanRequest(None if start is None else Endpoint("world", *start),
                                           Endpoint("world", 0.15, 0.2), 0.0))
     req.goal.header.frame_id = frame
-    req.goal.pose.position.x, req.goal.pose.position.y = x, y
+    req.goal.pose.position.x, req.goal.pose.position.y, req.goal.pose.position.z = (
+        (x, 0.0, y) if frame == "world" else (x, y, 0.0))
     req.tolerance = tolerance
     return req
 
