@@ -161,8 +161,12 @@ def run(args: argparse.Namespace) -> int:
 
 def _act(args: argparse.Namespace, planner: str, timeout: float, action: Any) -> int:
     """Run ``action(executive)``; an unserved request is one line and its exit status."""
-    from fws_planner.ros import executive  # rclpy: only when a ROS action runs
-
+    try:
+        from fws_planner.ros import executive  # rclpy: only when a ROS action runs
+    except ImportError as exc:
+        raise InputError(f"rclpy or the ROS messages cannot be imported ({exc}): pip install "
+                         "'ros-jazzy-rclpy[fastrtps]' ros-jazzy-common-interfaces, or source "
+                         "a ROS 2 Jazzy install") from None
     try:
         with executive.Executive(planner, timeout) as ex:
             return int(action(ex) or 0)

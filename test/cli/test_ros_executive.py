@@ -62,6 +62,22 @@ def test_the_fws_command_without_ros_loads_no_rclpy(tmp_path):
     assert out.stdout.split() == ["0", "2", "False"], out.stderr
 
 
+NO_RCLPY = """
+import sys
+sys.modules["rclpy"] = None  # as on a machine without the ROS wheels
+from fws_planner.cli.parser import main
+sys.exit(main(["ros", "status", "--timeout", "1"]))
+"""
+
+
+def test_without_rclpy_fws_ros_is_one_line_and_exit_2():
+    out = subprocess.run([sys.executable, "-c", NO_RCLPY], capture_output=True, text=True,
+                         timeout=120)
+    err = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(err) == 1, out.stderr
+    assert err[0].startswith("fws ros: error: rclpy or the ROS messages cannot be imported")
+
+
 @pytest.mark.parametrize(("argv", "says"), [
     (["plan", "--goal", "nan", "0.2"], "--goal nan 0.2: expected two finite numbers X Z"),
     (["plan", "--goal", "a", "0.2"], "--goal a 0.2: expected two numbers X Z"),
