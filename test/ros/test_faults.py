@@ -39,7 +39,6 @@ from nav_msgs.srv import GetMap
 
 from fws_planner.core import margin
 from fws_planner.core.angles import wrapped_difference
-from fws_planner.core.bodyspace import body_map
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.exceptions import FwsError
 from fws_planner.planning import planner
@@ -58,8 +57,9 @@ from fws_planner.ros.harness import (
 from fws_planner.ros.node_demo import DEMO_GOAL
 from fws_planner.ros.processes import leftover_processes, ros_arguments, ros_env, start_process
 from fws_planner.ros.settings import NODE_DEFAULTS
+from fws_planner.ros.worker import sheet_grids
 from msg_adapters.diagnostics import diagnostics_from_msg
-from msg_adapters.grid import occupancy_from_body_map, occupancy_from_msg
+from msg_adapters.grid import SHEET_OF_ELBOW, occupancy_from_msg
 from msg_adapters.paths import Endpoint, PlanRequest, chart_path_from_msg, plan_request_to_msg
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
@@ -91,8 +91,11 @@ def gated_factory(tmp_path, launched):
 
 
 def library_raster(stance: Stance, depth: int = 6, pose: int = 1):
+    """The library's FW of ``stance`` and the raster ~/get_force_workspace serves of it
+    (the sheet of the node's default left elbow, at its default map resolution)."""
     fw = build_force_workspace(model_of(stance, pose), depth=depth)
-    return fw, occupancy_from_body_map(body_map(fw, 0.005, "down", y_offset=stance.y_left))
+    grids = sheet_grids(fw, float(NODE_DEFAULTS["map_resolution"][0]), y_offset=stance.y_left)
+    return fw, grids[SHEET_OF_ELBOW[NODE_DEFAULTS["left_elbow"][0]]]
 
 
 def same_raster(msg, want) -> bool:
