@@ -133,7 +133,8 @@ def spoil_structure(draw, contacts: list, defects: set[str], frame: str):
 def stance_message_of(contacts: list, frame: str, n_transforms: int | None,
                       n_wrenches: int | None) -> MultiDOFJointState:
     """The stance message of ``contacts``, with ``n_transforms`` points and ``n_wrenches``
-    forces if given (padded or cut)."""
+    forces if given (padded or cut). Points and forces are planar, [x, height, off the
+    plane]; the message carries them in REP-103 world, (x, off the plane, height)."""
     msg = MultiDOFJointState()
     msg.header.frame_id = frame
     msg.joint_names = [c[0] for c in contacts]
@@ -141,18 +142,19 @@ def stance_message_of(contacts: list, frame: str, n_transforms: int | None,
     if n_transforms is not None:
         points = (points + [[0.0, 0.0, 0.0]] * 5)[:n_transforms]
     for p in points:
-        msg.transforms.append(Transform(translation=Vector3(x=p[0], y=p[1], z=p[2])))
+        msg.transforms.append(Transform(translation=Vector3(x=p[0], y=p[2], z=p[1])))
     forces = [c[2] for c in contacts] if contacts and contacts[0][2] is not None else []
     if n_wrenches is not None:
         forces = (forces + [[1.0, 0.0, 0.0]] * 5)[:n_wrenches]
     for f in forces:
-        msg.wrench.append(Wrench(force=Vector3(x=f[0], y=f[1], z=f[2])))
+        msg.wrench.append(Wrench(force=Vector3(x=f[0], y=f[2], z=f[1])))
     return msg
 
 
 @st.composite
 def stance_cases(draw, primary: str | None):
-    """(message, defects, contacts) - contacts as [limb, [x, y, z], force or None]."""
+    """(message, defects, contacts) - contacts as [limb, [x, height, off the plane], force
+    or None]."""
     left, right, third = draw(st.permutations(LIMBS))
     yl = draw(st.sampled_from([0.0, 0.25, -0.1]))
     h = draw(st.sampled_from([0.0, 0.03, -0.05]))
@@ -196,7 +198,7 @@ def check_stance(node, case) -> str:
     active = node.wait_active()
     assert active.stance is node._stance
     assert resp.map.info.width == active.grid.data.shape[1] > 0
-    assert resp.map.info.origin.position.y == pytest.approx(active.grid.origin[1])
+    assert resp.map.info.origin.position.z == pytest.approx(active.grid.origin[1])  # upright
     return result
 
 
@@ -216,7 +218,8 @@ def test_stance_fuzz_leaves_a_node_that_plans_correctly(node):
 
 # ================================================================= load
 LOAD_DEFECTS = {"nonfinite": r"load has a non-finite component",
-                "frame": r"load in frame .*must be in 'world'"}
+                "frame": r"load in frame .*must be in 'world'",
+                "off_plane": r"load (force y|torque about x, z) .* is off the climbing plane"}
 NOTHING_FEASIBLE = r"load refused: load .* makes every configuration of .* infeasible; keeping"
 #: A load with a component beyond the robot model's limit (1e9 SI) is refused at once.
 BEYOND_MODEL = r"load refused: load .* is beyond the robot model: magnitude above the limit"
@@ -232,10 +235,15 @@ def load_cases(draw, primary: str | None):
     fx, fy, mz = draw(st.sampled_from(ABSURD_LOADS if primary == "valid:absurd" else
                                       FEASIBLE_LOADS if primary == "valid:feasible" else
                                       FEASIBLE_LOADS + ABSURD_LOADS))
-    comps = [fx, fy, draw(st.one_of(st.just(0.0), FINITE)),  # out of plane: ignored
-             draw(st.one_of(st.just(0.0), FINITE)), draw(st.one_of(st.just(0.0), FINITE)), mz]
+    # REP-103 world: force (fx, 0, fy), torque (0, -mz, 0); force y and torque x, z leave
+    # the climber's x-z plane (refused beyond the adapter's tolerances, 0 here)
+    comps = [fx, draw(st.sampled_from([0.0, -0.0])), fy, 0.0, 0.0 - mz, 0.0]
     defects = with_secondary(draw, primary, LOAD_DEFECTS)
     frame = draw(st.sampled_from(["world", ""]))
+    if "off_plane" in defects:  # force y, or (for a load of < 100 N) torque about x or z
+        k = draw(st.sampled_from([1, 3, 5] if max(abs(fx), abs(fy)) < 100 else [1]))
+        comps[k] = draw(st.one_of(st.floats(1.0, 1e6), HUGE.filter(lambda v: abs(v) > 1))) \
+            * draw(st.sampled_from([-1.0, 1.0]))
     if "nonfinite" in defects:
         for k in draw(st.sets(st.integers(0, 5), min_size=1)):
             comps[k] = draw(NONFINITE)

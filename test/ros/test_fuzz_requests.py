@@ -67,6 +67,8 @@ PLAN_DEFECTS = {
     "start_unknown_limbs": r"start frame .* names unknown limbs",
     "goal_other_stance": r"goal is in chart .* but the current stance is",
     "start_other_stance": r"start is in chart .* but the current stance is",
+    "goal_off_plane": r"goal at y=.* m is off the climbing plane, world's x-z plane",
+    "start_off_plane": r"start at y=.* m is off the climbing plane, world's x-z plane",
 }
 #: Defects the node finds after the adapter, once it resolves the start (so an unreachable
 #: start body position can be what it reports).
@@ -77,7 +79,7 @@ CLIMB_ONLY = {"climb_chart_goal": r"plan_climb needs a goal in 'world'",
               "climb_too_high": r"one request climbs at most climb.max_rise"}
 #: A climb starts from the current joint state; a goal in any chart is refused as such.
 CLIMB_DEFECTS = {**{k: PLAN_DEFECTS[k] for k in ("goal_nonfinite", "goal_frame", "start_frame",
-                                                 "tolerance")}, **CLIMB_ONLY}
+                                                 "tolerance", "goal_off_plane")}, **CLIMB_ONLY}
 OTHER_CHARTS = [f"stance/{a}-{b}" for a in LIMBS for b in LIMBS if a != b and
                 f"stance/{a}-{b}" != CHART]
 UNKNOWN_LIMB_CHARTS = ["stance/limb9-limb2", "stance/x-limb2", "stance/LIMB1-limb2",
@@ -98,8 +100,10 @@ def body_xy(draw) -> tuple[float, float]:
 @st.composite
 def endpoint(draw, what: str, defects: set[str], climb: bool, answerable: bool = False):
     """(frame, x, y, z) of a start or goal, with the defects of ``defects`` that are its;
-    ``answerable``: a feasible body position of the mock's component, or its q."""
-    z = draw(st.one_of(st.just(0.0), FINITE))  # z is not used (it must be finite)
+    ``answerable``: a feasible body position of the mock's component, or its q. In a chart
+    z is not used (it must be finite); in ``world`` (x, y) is the planar body position and
+    z its distance from the plane (world's y; :func:`placed`)."""
+    z = draw(st.one_of(st.just(0.0), FINITE))
     if answerable:
         body = draw(st.sampled_from(FEASIBLE_BODIES))
         kind = draw(st.sampled_from(["current", "world", "chart"] if what == "start" else
@@ -162,11 +166,33 @@ def plan_cases(draw, primary: str | None, climb: bool = False):
     else:
         tol = draw(st.one_of(st.just(0.0), st.floats(0, 0.125, width=32)))
     req = GetPlan.Request()
-    for ps, (frame, x, y, z) in ((req.goal, goal), (req.start, start)):
+    for what, ps, (frame, x, y, z) in (("goal", req.goal, goal), ("start", req.start, start)):
+        if f"{what}_off_plane" in defects:  # a body position in world, off its x-z plane
+            (x, y), sign = body_xy(draw), draw(st.sampled_from([-1.0, 1.0]))
+            frame = "world"
+            z = sign * draw(st.one_of(st.floats(0.006, 1e3), HUGE.filter(lambda v: abs(v) > 1)))
         ps.header.frame_id = frame
-        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = x, y, z
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = placed(
+            draw, frame, x, y, z, f"{what}_off_plane" in defects)
     req.tolerance = tol
     return req, defects
+
+
+def placed(draw, frame: str, x: float, y: float, z: float, off_plane: bool
+           ) -> tuple[float, float, float]:
+    """The position of an endpoint: in REP-103 ``world`` the planar (x, y) is (x, ., y),
+    world's y its distance from the plane: ``z`` if it is a defect (off the plane, or not
+    finite), else within the plane tolerance; in a chart (q1, q2, z)."""
+    if frame != "world":
+        return x, y, z
+    if off_plane or not np.isfinite(z):
+        return x, z, y
+    return x, draw(st.floats(-0.004, 0.004)), y
+
+
+def body_of(ps) -> list[float]:
+    """The planar body position of a ``world`` endpoint: world's (x, z)."""
+    return [ps.pose.position.x, ps.pose.position.z]
 
 
 def check_valid_plan(node, req: GetPlan.Request, resp, lines) -> str:
@@ -186,13 +212,12 @@ def check_valid_plan(node, req: GetPlan.Request, resp, lines) -> str:
         q0 = q_from_reading(node._joint, active.stance, model)
         assert np.max(np.abs(wrapped_difference(qs[0], q0))) < 1e-9
     elif s.header.frame_id == "world":
-        assert model.body_position(qs[0]) == pytest.approx(
-            [s.pose.position.x, s.pose.position.y], abs=1e-6)
+        assert model.body_position(qs[0]) == pytest.approx(body_of(s), abs=1e-6)
     else:
         q0 = wrap_into(model, np.array([s.pose.position.x, s.pose.position.y]))
         assert np.max(np.abs(wrapped_difference(qs[0], q0))) < 1e-9
     if g.header.frame_id == "world":
-        goal_body = np.array([g.pose.position.x, g.pose.position.y])
+        goal_body = np.array(body_of(g))
     else:
         goal_q = wrap_into(model, np.array([g.pose.position.x, g.pose.position.y]))
         goal_body = model.body_position(goal_q)
