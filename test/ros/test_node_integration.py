@@ -24,7 +24,7 @@ from rclpy.parameter import Parameter
 
 from fws_planner.core import margin
 from fws_planner.core.angles import wrapped_difference
-from fws_planner.core.bodyspace import body_map
+from fws_planner.core.bodyspace import FREE, body_map
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.planning import planner
 from fws_planner.planning.stance import (
@@ -50,6 +50,7 @@ from fws_planner.ros.harness import (
 from fws_planner.ros.node_demo import DEMO_GOAL
 from fws_planner.ros.processes import leftover_processes
 from fws_planner.ros.settings import ROBOT_DEFAULTS
+from fws_planner.ros.worker import sheet_maps
 from msg_adapters.grid import occupancy_from_body_map, occupancy_from_msg
 from msg_adapters.paths import (
     Endpoint,
@@ -125,7 +126,7 @@ def test_force_workspace_matches_library(pair):
     resp = c.get_map()
     got = occupancy_from_msg(resp.map)
     fw = library_fw(START_STANCE)
-    bm = body_map(fw, 0.005, "down", y_offset=START_STANCE.y_left)
+    bm = sheet_maps(fw, 0.005, y_offset=START_STANCE.y_left)["elbow_down"]
     want = occupancy_from_body_map(bm)
     assert resp.map.header.frame_id == "world"
     assert got.data.shape == want.data.shape
@@ -134,8 +135,11 @@ def test_force_workspace_matches_library(pair):
     assert set(np.unique(got.data).tolist()) == {-1, 0, 100}
     latched = occupancy_from_msg(c.snapshot("force_workspace"))
     assert np.array_equal(latched.data, want.data)
-    free = got.data == 0  # every cell the map calls feasible is feasible by the library
-    assert margin.feasible(fw.model, bm.q[free]).all()
+    # every cell the map calls feasible is feasible by the library at its centre, or a
+    # feasible leaf reaches into it (worker.sheet_maps); the centres' own raster agrees
+    centres = body_map(fw, 0.005, "down", y_offset=START_STANCE.y_left)
+    free = centres.category == FREE
+    assert np.all(got.data[free] == 0) and margin.feasible(fw.model, centres.q[free]).all()
 
 
 def test_plan_to_a_body_goal_matches_library(pair):
@@ -244,7 +248,8 @@ def _plan(goal_frame, x, y, climb=False, tolerance=0.0):
     def send(pair):
         req = plan_request_to_msg(PlanRequest(None, Endpoint("world", 0.15, 0.2)))
         req.goal.header.frame_id = goal_frame
-        req.goal.pose.position.x, req.goal.pose.position.y = x, y
+        p = req.goal.pose.position  # a body position in world is (x, 0, z)
+        p.x, p.y, p.z = (x, 0.0, y) if goal_frame == "world" else (x, y, 0.0)
         req.tolerance = tolerance
         resp = pair.client.plan(req, climb=climb)
         assert len(resp.plan.poses) == 0  # the failure answer is an empty plan
