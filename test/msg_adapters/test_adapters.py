@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -253,47 +254,72 @@ def test_endpoint_charts():
 
 
 # ----------------------------------------------------------------- trajectory
+# (the controller's rules over these messages: test_trajectory_rules.py)
 def segment(n=4, start=0.0):
+    vel = np.ones((n, 3))
+    vel[0] = vel[-1] = 0.0
     return TrajectorySegment("stance/limb1-limb2", ("limb1_knee", "limb1_limb2_body",
                                                      "limb2_knee"), start,
                              np.linspace(0.0, 1.5, n), np.arange(3 * n, dtype=float).reshape(n, 3),
-                             -np.arange(3 * n, dtype=float).reshape(n, 3))
+                             -np.arange(3 * n, dtype=float).reshape(n, 3), vel)
 
 
 def test_trajectories_round_trip():
     s = segment()
-    msg = trajectory_to_msg(s, stamp=12.5)
+    msg = trajectory_to_msg(s, stamp=12.5, effort=True)
     assert isinstance(msg, JointTrajectory) and msg.header.frame_id == s.chart
     assert seconds_from_time(msg.header.stamp) == pytest.approx(12.5)
-    assert all(len(p.positions) == len(p.effort) == 3 for p in msg.points)
+    assert all(len(p.positions) == len(p.velocities) == len(p.effort) == 3 for p in msg.points)
     b = trajectory_from_msg(msg)
     assert b.chart == s.chart and b.joint_names == s.joint_names and b.start == 12.5
     assert b.times == pytest.approx(s.times, abs=1e-9)
     assert b.positions.tolist() == s.positions.tolist()
+    assert b.velocities.tolist() == s.velocities.tolist()
     assert b.efforts.tolist() == s.efforts.tolist()
     assert trajectory_from_msg(trajectory_to_msg(s)).start == 0.0  # zero stamp: start now
 
 
-def test_trajectory_without_efforts_reads_as_nan():
+def test_trajectories_carry_no_effort_unless_asked():
     msg = trajectory_to_msg(segment())
-    for p in msg.points:
-        p.effort = []
+    assert all(len(p.effort) == 0 and len(p.velocities) == 3 for p in msg.points)
     assert np.isnan(trajectory_from_msg(msg).efforts).all()
+    nan_effort = replace(segment(), efforts=np.full((4, 3), NAN))
+    assert all(not p.effort for p in trajectory_to_msg(nan_effort).points)
+    with pytest.raises(InputError, match="non-finite"):
+        trajectory_to_msg(nan_effort, effort=True)
+    no_vel = replace(segment(), velocities=None)
+    msg = trajectory_to_msg(no_vel)
+    assert all(not p.velocities for p in msg.points)
+    assert trajectory_from_msg(msg).velocities is None
 
 
 def test_bad_trajectories_are_refused_both_ways():
     s = segment()
-    bad_time = TrajectorySegment(s.chart, s.joint_names, 0.0, np.array([0.0, 0.5, 0.5, 1.0]),
-                                 s.positions, s.efforts)
+    bad_time = replace(s, times=np.array([0.0, 0.5, 0.5, 1.0]))
     with pytest.raises(InputError, match="strictly increasing"):
         trajectory_to_msg(bad_time)
-    nan_pos = TrajectorySegment(s.chart, s.joint_names, 0.0, s.times,
-                                np.full_like(s.positions, NAN), s.efforts)
+    same_ns = replace(s, times=np.array([0.0, 0.5, 0.5 + 1e-10, 1.0]))  # equal on the wire
+    with pytest.raises(InputError, match="strictly increasing"):
+        trajectory_to_msg(same_ns)
     with pytest.raises(InputError, match="non-finite"):
-        trajectory_to_msg(nan_pos)
+        trajectory_to_msg(replace(s, positions=np.full_like(s.positions, NAN)))
+    with pytest.raises(InputError, match="non-finite"):
+        trajectory_to_msg(replace(s, velocities=np.full_like(s.positions, INF)))
+    moving = s.velocities.copy()
+    moving[-1, 1] = 1e-3
+    with pytest.raises(InputError, match="does not end at rest"):
+        trajectory_to_msg(replace(s, velocities=moving))
+    with pytest.raises(InputError, match="one value per joint"):
+        trajectory_to_msg(replace(s, positions=s.positions[:, :2]))
+    with pytest.raises(InputError, match="no joints or no points"):
+        trajectory_to_msg(replace(s, joint_names=()))
     msg = trajectory_to_msg(s)
     msg.points[1].positions = [0.0, 1.0]
     with pytest.raises(InputError, match="point 1"):
+        trajectory_from_msg(msg)
+    msg = trajectory_to_msg(s)
+    msg.points[2].velocities = [0.0]
+    with pytest.raises(InputError, match="point 2"):
         trajectory_from_msg(msg)
     msg = trajectory_to_msg(s)
     msg.points[2].time_from_start = msg.points[1].time_from_start
@@ -301,6 +327,10 @@ def test_bad_trajectories_are_refused_both_ways():
         trajectory_from_msg(msg)
     msg = trajectory_to_msg(s)
     msg.points[0].positions = [NAN, 0.0, 0.0]
+    with pytest.raises(InputError, match="non-finite"):
+        trajectory_from_msg(msg)
+    msg = trajectory_to_msg(s)
+    msg.points[1].velocities = [0.0, NAN, 0.0]
     with pytest.raises(InputError, match="non-finite"):
         trajectory_from_msg(msg)
     empty = JointTrajectory()

@@ -14,13 +14,6 @@ from fws_planner.core.angles import wrapped_difference
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import InputError
-from fws_planner.planning.chart_path import (
-    Segment,
-    TimeLaw,
-    assemble,
-    trajectory_segments,
-    transfer_gaps,
-)
 from fws_planner.planning.stance import (
     Contact,
     JointReading,
@@ -36,7 +29,6 @@ from fws_planner.planning.stance import (
     reading_of,
     stance_after_transfer,
 )
-from fws_planner.planning.waypoint import Waypoint
 
 LIMBS = ("limb1", "limb2", "limb3")
 T1 = ClimberParams.from_name("table1")
@@ -234,45 +226,7 @@ def test_chain_points_are_the_model_points_in_world():
 
 
 # ----------------------------------------------------------------- chart paths
-def test_time_law_is_strictly_increasing_and_bounded_by_the_speeds():
-    law = TimeLaw(body_speed=0.1, joint_speed=1.0, transfer_duration=0.5, min_step=0.01)
-    s = [Waypoint((0.0, 1.0), (0.1, 0.0)), Waypoint((0.0, 1.0), (0.1, 0.0)),  # a standstill
-         Waypoint((3.1, 1.0), (0.1, 0.0)), Waypoint((-3.1, 1.0), (0.1, 0.2))]  # across the seam
-    p = assemble([Segment("stance/limb1-limb2", s)], law)
-    t = [pt.t for pt in p.points]
-    assert np.all(np.diff(t) > 0)
-    assert t[1] - t[0] == pytest.approx(0.01)
-    assert t[2] - t[1] == pytest.approx(3.1)          # joint speed binds
-    assert t[3] - t[2] == pytest.approx(2.0)          # body speed binds (0.2 m at 0.1 m/s)
-    assert wrapped_difference(np.array([-3.1]), np.array([3.1]))[0] == pytest.approx(
-        2 * np.pi - 6.2)
-
-
-def test_a_transfer_is_two_consecutive_points_in_different_charts():
-    law = TimeLaw(transfer_duration=0.7)
-    W = Waypoint
-    a = Segment("stance/limb1-limb2", [W((0.0, 1.0), (0.1, 0.0), (1, 2, 3), (0.1, 0.2), 5.0,
-                                         (0.1, 0.2, 0.3)),
-                                       W((0.1, 1.1), (0.12, 0.0), (1, 2, 3), (0.1, 0.2), 4.0,
-                                         (0.2, 0.2, 0.3))], ("a", "b", "c"))
-    b = Segment("stance/limb3-limb2", [W((0.5, -2.0), (0.12, 0.0), (3, 2, 1), (0.2, 0.1), 6.0,
-                                         (0.4, 0.5, 0.6)),
-                                       W((0.6, -2.1), (0.13, 0.01), (3, 2, 1), (0.2, 0.1),
-                                         7.0, (0.5, 0.5, 0.6))], ("d", "e", "c"))
-    p = assemble([a, b], law)
-    assert p.transfers() == [1] and p.segments() == [(0, 1), (2, 3)]
-    assert p.charts == ["stance/limb1-limb2", "stance/limb3-limb2"]
-    assert p.points[2].t - p.points[1].t == pytest.approx(0.7)
-    assert transfer_gaps(p) == [0.0]
-    assert p.min_d_star == 4.0
-    assert p.length_body == pytest.approx(0.02 + math.hypot(0.01, 0.01))
-    segs = trajectory_segments(p)
-    assert [s.chart for s in segs] == p.charts and segs[1].joint_names == ("d", "e", "c")
-    assert segs[0].start == 0.0 and segs[1].start == pytest.approx(p.points[2].t)
-    assert segs[1].times[0] == 0.0 and segs[1].positions[0].tolist() == [0.4, 0.5, 0.6]
-    assert segs[1].efforts[0].tolist() == [3, 2, 1]
-
-
+# (the time law, transfers and trajectory segments: test_chart_path.py)
 def test_waypoints_through_the_library_are_feasible_where_the_fw_says():
     from fws_planner.core.tree import build_force_workspace
     from fws_planner.planning.planner import plan, resolve_body
