@@ -10,11 +10,19 @@ Publishes ``stance`` (sensor_msgs/MultiDOFJointState, on start, every ``stance_p
 and at every transfer), ``load`` (geometry_msgs/WrenchStamped: its weight) and
 ``joint_states`` (sensor_msgs/JointState: the three joints of the active pair, at
 ``rate``). Subscribes to the planner's trajectory (``trajectory_topic``, by default
-``/fws_planner/joint_trajectory``) and executes it: the joint angles of every point are
-turned back into joint coordinates (:func:`fws_planner.planning.stance.q_from_joint_angles`) and
-interpolated linearly in time. A segment in another chart is a transfer: the limb that
-stays keeps its links, the placed limb's contact follows from the new joint angles
-(:func:`fws_planner.planning.stance.stance_after_transfer`), and the new stance is published.
+``fws_planner/joint_trajectory``) and executes it as a position-interface
+joint_trajectory_controller does: with ``velocities``, each joint follows the cubic Hermite
+curve through the points (:func:`fws_planner.planning.chart_path.hermite_at`), and the
+configuration is the one those angles carry
+(:func:`fws_planner.planning.stance.q_from_joint_angles`); without, the points' joint
+coordinates are interpolated linearly in time. ``effort`` is ignored. A segment in another
+chart is a transfer: the limb that stays keeps its links, the placed limb's contact follows
+from the new joint angles (:func:`fws_planner.planning.stance.stance_after_transfer`), and
+the new stance is published.
+
+Every name is relative, so ``--ros-args -r __ns:=/robot1`` given to the planner and the
+mock alike moves the pair as a whole (the mock's topics under ``/robot1``, the planner's
+trajectory at ``/robot1/fws_planner/joint_trajectory``).
 """
 
 from __future__ import annotations
@@ -34,7 +42,7 @@ from trajectory_msgs.msg import JointTrajectory
 from fws_planner.core.angles import wrap_angle
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.exceptions import FwsError, InputError, ParameterError
-from fws_planner.planning.chart_path import TrajectorySegment
+from fws_planner.planning.chart_path import TrajectorySegment, hermite_at, unwrap
 from fws_planner.planning.stance import (
     LIMBS,
     Stance,
@@ -70,7 +78,8 @@ MOCK_DEFAULTS = {
     "start_body": ([0.20, 0.15], "body position at start, in world (m)"),
     "rate": (25.0, "joint_states rate and execution step (Hz)"),
     "stance_period": (1.0, "period of stance and load messages (s)"),
-    "trajectory_topic": ("/fws_planner/joint_trajectory", "the planner's trajectory topic"),
+    "trajectory_topic": ("fws_planner/joint_trajectory",
+                         "the planner's trajectory topic (relative: in the mock's namespace)"),
     "loop_tolerance": (0.002, "largest loop-closure error accepted in a trajectory (m)"),
     "wall_tolerance": (0.005, "largest distance of a placed contact from its wall (m)"),
 }
@@ -83,6 +92,7 @@ class Motion:
     start: float
     segment: TrajectorySegment
     qs: np.ndarray | None = None
+    angles: np.ndarray | None = None  # the points' joint angles, continuous (rad)
 
 
 class MockClimber(Node):
@@ -216,6 +226,7 @@ class MockClimber(Node):
                                    f"{stance.y_left:.4f}, {stance.y_right:.4f} m, "
                                    f"P={self.model.pose})")
         m.qs = qs
+        m.angles = unwrap(seg.positions)
 
     def step(self) -> None:
         """One execution step (the ``rate`` timer): start or advance a segment, publish."""
@@ -238,11 +249,25 @@ class MockClimber(Node):
                     self.current = None
                     self.get_logger().info(f"segment in {m.segment.chart} done")
                 else:
-                    q = np.array([np.interp(t, times, m.qs[:, j]) for j in range(2)])
+                    q = self._at(m, t)
                 self.q = wrap_angle(q)
             self.publish_joints()
         except Exception as exc:
             self.get_logger().error(f"step failed: {type(exc).__name__}: {exc}")
+
+
+    def _at(self, m: Motion, t: float) -> np.ndarray:
+        """The configuration (rad) ``t`` s into the running segment: what the joints'
+        cubic Hermite curves carry (linear in q without velocities, or where the angles
+        between two points do not close the loop within ``loop_tolerance``)."""
+        seg = m.segment
+        if seg.velocities is not None and m.angles is not None:
+            th = hermite_at(seg.times, m.angles, seg.velocities, t)
+            try:
+                return q_from_joint_angles(self.model, th, self.loop_tolerance)
+            except InputError as exc:
+                self.get_logger().warning(f"interpolating linearly in q: {exc}")
+        return np.array([np.interp(t, seg.times, m.qs[:, j]) for j in range(2)])
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -14,9 +14,11 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetMap, GetPlan
 
@@ -24,8 +26,11 @@ from fws_planner.core import margin
 from fws_planner.exceptions import FwsError, InputError, PlanningError
 from fws_planner.planning import planner
 from fws_planner.planning.chart_path import (
+    BodyOf,
     ChartPath,
     assemble,
+    body_from_joint_angles,
+    retimed,
     trajectory_segments,
     transfer_gaps,
 )
@@ -42,6 +47,7 @@ from msg_adapters.paths import (
     chart_path_to_msg,
     plan_request_from_msg,
 )
+from msg_adapters.stamps import time_after
 from msg_adapters.trajectory import trajectory_to_msg
 
 #: Stances whose climb-chosen pose the node remembers (the oldest are forgotten first).
@@ -86,8 +92,8 @@ class PlanServices:
         resp.plan.header = self._header()
         try:
             request = plan_request_from_msg(req)
-            cp = self._plan_held(what, fn, request)
-            resp.plan = chart_path_to_msg(cp, self._header())
+            cp, start = self._plan_held(what, fn, request)
+            resp.plan = chart_path_to_msg(cp, self._header(), start=start)
             self.count("plans_served")
             self.say("info", f"{what}: {len(cp)} waypoints in {' -> '.join(cp.charts)}, body "
                              f"travel {cp.length_body:.3f} m, min d* {cp.min_d_star:.3g} N, "
@@ -105,11 +111,12 @@ class PlanServices:
         return resp
 
     def _plan_held(self, what: str, fn: Callable[[PlanRequest, Active], ChartPath],
-                   request: PlanRequest) -> ChartPath:
+                   request: PlanRequest) -> tuple[ChartPath, Time | None]:
         """``fn``'s plan on the current FW, published only if the stance, load and pose it
         was planned for still hold when it is done (checked and published under the node's
         lock, so no new stance slips in between); planned again on the new FW up to
-        :data:`REPLANS` times, else PlanningError ``(stance_changed)``."""
+        :data:`REPLANS` times, else PlanningError ``(stance_changed)``. Also the plan's
+        start (the node clock's, :meth:`_publish_plan`)."""
         for _ in range(REPLANS + 1):
             active = self.wait_active()
             cp = fn(request, active)
@@ -117,8 +124,7 @@ class PlanServices:
                 if self._closing:
                     raise PlanningError("the node is shutting down; nothing sent", "shutdown")
                 if self._active is active:
-                    self._publish_plan(cp)
-                    return cp
+                    return cp, self._publish_plan(cp)
                 now = self._stance.chart if self._stance is not None else "none"
             self.say("info", f"{what}: the stance, load or pose changed while planning (planned "
                              f"in {active.stance.chart} h={active.stance.h:.4f} m, generation "
@@ -165,7 +171,8 @@ class PlanServices:
                                 "leaves the cells proven feasible; not sent", "not_certified")
         qs = np.array([w.q for w in path.waypoints], dtype=float)
         self._verify(active.model, qs, active.stance.chart)
-        cp = assemble([segment_of(active.stance, active.model, path.waypoints)], s.law)
+        seg = segment_of(active.stance, active.model, path.waypoints)
+        cp = assemble([replace(seg, body_of=carried_body(active.model))], s.law)
         if path.goal_adjusted:
             off = path.stats.get("goal_offset_body", math.nan)
             self.say("info", f"goal adjusted to the nearest feasible one, {off:.4f} m away")
@@ -191,6 +198,9 @@ class PlanServices:
         cp, parts = climb_path(active.model, active.stance, start,
                                (request.goal.x, request.goal.y), request.tolerance,
                                self.settings.climb_options(), self._cache)
+        # timed again with the body the joints carry in each stance (the gait times it
+        # with the waypoints' body positions only)
+        cp = retimed(cp, self.settings.law, [carried_body(model) for _stance, model in parts])
         self._verify_climb(cp, parts)
         with self._cv:
             for stance, model in parts:
@@ -220,12 +230,17 @@ class PlanServices:
                                     f"{max(gaps):.3g} m)")
 
     # ------------------------------------------------------------- publishing
-    def _publish_plan(self, cp: ChartPath) -> None:
-        """A served plan's trajectory segments, body path and markers."""
-        now = self.get_clock().now().nanoseconds * 1e-9
+    def _publish_plan(self, cp: ChartPath) -> Time:
+        """A served plan's trajectory segments, body path and markers; the plan's start (the
+        node clock's now): the first segment's stamp is zero (start on receipt), each next
+        one's and every body-path pose's the start plus its time from the start (to the
+        nanosecond). The segments carry ``effort`` only if ``trajectory_effort``."""
+        now = self.get_clock().now().to_msg()
+        effort = self.settings.trajectory_effort
         for k, seg in enumerate(trajectory_segments(cp)):
-            self.pub_trajectory.publish(trajectory_to_msg(seg, 0.0 if k == 0 else now + seg.start))
-        self.pub_body_path.publish(body_path_to_msg(cp, self._header()))
+            stamp = Time() if k == 0 else time_after(now, seg.start)
+            self.pub_trajectory.publish(trajectory_to_msg(seg, stamp, effort=effort))
+        self.pub_body_path.publish(body_path_to_msg(cp, self._header(), start=now))
         with self._cv:
             active = self._active
         if active is not None:
@@ -235,6 +250,7 @@ class PlanServices:
             scene = self.scene(active, path=bodies, transfers=transfers).with_path_sheets(
                 active.sheets([p.q for p in cp.points]))
             self.pub_markers.publish(markers_to_msg(scene, self._header(), clear=False))
+        return now
 
     def scene(self, active: Active, path: np.ndarray | None = None,
               transfers: np.ndarray | None = None, cells: bool = False) -> MarkerScene:
@@ -255,6 +271,13 @@ class PlanServices:
                            path=np.zeros((0, 2)) if path is None else path,
                            transfers=np.zeros((0, 2)) if transfers is None else transfers,
                            robot=robot)
+
+
+def carried_body(model: Any) -> BodyOf:
+    """The body positions (m, stance frame) the pair's joint angles carry in ``model``'s
+    stance (the time law bounds the body's speed there)."""
+    p = model.params
+    return body_from_joint_angles(p.a, p.b, p.L, p.h)
 
 
 def lp_margin(model: Any, qs: np.ndarray, samples: int = LP_SAMPLES) -> float:

@@ -168,9 +168,9 @@ def test_plan_to_a_body_goal_matches_library(pair):
     assert seg.chart == CHART and seg.joint_names == START_STANCE.joint_names
     assert seg.start == 0.0 and np.all(np.diff(seg.times) > 0)
     assert np.max(np.abs(wrapped_difference(seg.positions, joint_angles(model, qs)))) < 1e-9
-    res = margin.evaluate(model, qs)
-    tau = model.contact_report(qs, res.lam)["torques"]
-    assert seg.efforts == pytest.approx(np.asarray(tau), abs=1e-9)
+    # positions and velocities, no effort (trajectory_effort false: test_trajectories.py)
+    assert np.isnan(seg.efforts).all() and seg.velocities is not None
+    assert not seg.velocities[0].any() and not seg.velocities[-1].any()
     assert seg.times == pytest.approx(t)
 
     def body_path_matches():
