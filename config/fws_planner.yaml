@@ -69,4 +69,4 @@ fws_mock_climber:
     start_body: [0.20, 0.15]
     rate: 25.0
     stance_period: 1.0
-    trajectory_topic: /fws_planner/joint_trajectory
+    trajectory_topic: fws_planner/joint_trajectory   # relative: moves with -r __ns:=

@@ -34,7 +34,6 @@ import math
 import sys
 import threading
 import time
-import traceback
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
@@ -46,14 +45,14 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.lifecycle import LifecycleNode
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
-from sensor_msgs.msg import JointState, MultiDOFJointState
-from std_msgs.msg import Header, String
+from sensor_msgs.msg import JointState, MultiDOFJointState, PointCloud2
+from std_msgs.msg import String
 
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.exceptions import FwsError, InputError, PlanningError
 from fws_planner.planning.cache import FwCache
+from fws_planner.planning.holds import HoldSet
 from fws_planner.planning.stance import (
-    WORLD,
     JointReading,
     Stance,
     derive_stance,
@@ -72,6 +71,7 @@ from fws_planner.ros.inputs import (
     same_load,
     stance_key,
 )
+from fws_planner.ros.reporting import Reporting
 from fws_planner.ros.runtime import (
     guard_lifecycle_services,
     guarded,
@@ -95,16 +95,14 @@ from fws_planner.ros.worker import (
     Job,
     build_active,
     cache_of,
-    disk_dict,
-    stats_dict,
+    sheet_of,
 )
 from msg_adapters.contacts import contacts_from_msg
-from msg_adapters.diagnostics import ERROR, OK, WARN, Diagnostic, diagnostics_to_msg
-from msg_adapters.grid import occupancy_to_msg
+from msg_adapters.grid import OccupancyData, occupancy_to_msg
+from msg_adapters.holds import holds_from_cloud
 from msg_adapters.joints import joint_state_from_msg
 from msg_adapters.load import load_from_msg
 from msg_adapters.markers import markers_to_msg
-from msg_adapters.status import status_to_msg
 
 NODE_NAME = "fws_planner"
 #: Threads of the node's executor, and how many of them requests may hold while they wait
@@ -115,9 +113,10 @@ MAX_WAITING = EXECUTOR_THREADS - 2
 RECENT_STANCES = 8
 
 
-class PlannerNode(Transitions, PlanServices, LifecycleNode):
+class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
     """The ``fws_planner`` lifecycle node: its transitions are :class:`Transitions`, its
-    services and plan publishing :class:`PlanServices`. Unconfigured it has only its
+    log lines, counters and diagnostics :class:`Reporting`, its services and plan
+    publishing :class:`PlanServices`. Unconfigured it has only its
     parameters, ``~/status``, ``/diagnostics`` and its lifecycle services."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -145,6 +144,7 @@ class PlannerNode(Transitions, PlanServices, LifecycleNode):
         self._group_services = ReentrantCallbackGroup()
         self._group_timers = MutuallyExclusiveCallbackGroup()
         self._subscriptions_in: list[Any] = []
+        self._map_sheet: tuple[int, str] | None = None  # (generation, sheet) of ~/force_workspace
         self._outputs: list[Any] = []
         self._diag_timer: Any = None
         # always there: the status lines and the diagnostics, in every state
@@ -167,6 +167,8 @@ class PlannerNode(Transitions, PlanServices, LifecycleNode):
             self._generation = getattr(self, "_generation", 0) + 1
             self._active: Active | None = None
             self._build_error: tuple[int, str] | None = None
+            self._holds: HoldSet | None = None  # from ~/holds; None: generated footholds
+            self._holds_used: dict[int, Any] = {}  # a climb's contact places, until published
             self._cv.notify_all()
 
     # ------------------------------------------------------------- parameters
@@ -212,131 +214,12 @@ class PlannerNode(Transitions, PlanServices, LifecycleNode):
         except Exception as exc:
             self.bug("parameters", exc)
 
-    # ------------------------------------------------------------- reporting
-    def say(self, level: str, line: str) -> None:
-        """One line to the log and to ~/status (``level``: info, warn or error)."""
-        try:
-            log = self.get_logger()
-            # rclpy fixes a call site's severity at its first call: one call site per level
-            if level == "error":
-                log.error(line)
-            elif level == "warn":
-                log.warning(line)
-            else:
-                log.info(line)
-            self.pub_status.publish(status_to_msg(line))
-        except Exception:  # publishing after shutdown: nothing left to tell
-            pass
-
-    def refuse(self, what: str, exc: BaseException) -> None:
-        """Report a refused input or request (with its reason), and count it."""
-        reason = getattr(exc, "reason", None)
-        tag = f" ({reason})" if reason else ""
-        line = f"{what} refused{tag}: {exc}"
-        self.last_failure = line
-        self.count("plans_refused" if what.startswith("plan") else "inputs_refused")
-        self.say("warn", line)
-
-    def count(self, key: str, n: int = 1) -> None:
-        """Add ``n`` to the counter ``key`` (under a lock: service threads count at once).
-        A plan served ends the fault the diagnostics report."""
-        with self._count_lock:
-            self.counters[key] += n
-            if key == "plans_served":
-                self._fault = ""
-
-    def counts(self) -> dict[str, int]:
-        """A consistent copy of the counters."""
-        with self._count_lock:
-            return dict(self.counters)
-
-    def bug(self, what: str, exc: BaseException) -> None:
-        """Report an unexpected exception (with its traceback in the log), and count it."""
-        self.count("bugs")
-        self.last_failure = f"{what}: internal error {type(exc).__name__}: {exc}"
-        self._fault = f"BUG in {self.last_failure}"
-        try:
-            self.get_logger().error("".join(traceback.format_exception(exc)).rstrip())
-        except Exception:
-            pass
-        self.say("error", f"BUG in {what}: {type(exc).__name__}: {exc} (input refused, "
-                          "node keeps its last good state)")
-
-    def publish(self, pub: Any, make: Callable[[], Any]) -> None:
-        """Publish ``make()`` unless the node is closing (builder thread, shutdown)."""
-        if self.closing:
-            return
-        try:
-            pub.publish(make())
-        except Exception as exc:
-            if not self.closing:  # SIGINT shuts the context down before close() runs
-                self.bug(f"publishing on {pub.topic_name}", exc)
-
-    @property
-    def closing(self) -> bool:
-        """Whether the node is shutting down (closed, or its context shut down)."""
-        try:
-            return self._closing or not self.context.ok()
-        except Exception:
-            return True
-
-    def diagnostics(self) -> list[Diagnostic]:
-        """The node's /diagnostics status: counters, cache statistics, build state.
-
-        The level says what holds now: ERROR while a bug or a failed FW build is the latest
-        news (until a FW is served or a plan answered), WARN when the node does not serve
-        (not active, no stance yet, building), OK otherwise. The status name is the node's
-        fully qualified name, so that namespaced planners stay apart."""
-        with self._cv:
-            active, stance, gen = self._active, self._stance, self._generation
-            building = (self._builder is not None and self._builder.busy) or (
-                stance is not None and (active is None or active.job.generation != gen))
-            serving, fault = self._serving, self._fault
-        counts = self.counts()
-        values = {k: str(v) for k, v in counts.items()}
-        cache = self._cache
-        if cache is not None:
-            values.update({f"fw_cache.{k}": str(v) for k, v in stats_dict(cache.stats).items()})
-            values.update(disk_dict(cache))
-        values["lifecycle_state"] = self.lifecycle_state
-        values["last_build_seconds"] = f"{self.last_build_seconds:.4f}"
-        values["stance"] = stance.chart if stance else ""
-        values["generation"] = str(gen)
-        values["building"] = str(building)
-        values["last_failure"] = self.last_failure
-        if active is not None:
-            values["feasible_cells"] = str(active.feasible)
-        if fault:
-            level, message = ERROR, fault
-        elif not serving:
-            level, message = WARN, f"{self.lifecycle_state}: not serving"
-        elif building:
-            level, message = WARN, "building"
-        elif active is None:
-            level, message = WARN, "waiting for a stance"
-        else:
-            level, message = OK, "ready"
-        name = self.get_fully_qualified_name()
-        return [Diagnostic(f"{name}: force workspace", level, message, values, hardware_id=name)]
-
-    @guarded("diagnostics")
-    def publish_diagnostics(self) -> None:
-        """Publish :meth:`diagnostics` on /diagnostics (the timer's callback)."""
-        self.publish(self.pub_diagnostics,
-                     lambda: diagnostics_to_msg(self.diagnostics(), self._header()))
-
-    def _header(self) -> Header:
-        h = Header()
-        h.stamp = self.get_clock().now().to_msg()
-        h.frame_id = WORLD
-        return h
-
     # ------------------------------------------------------------- inputs
     @guarded("stance")
     def on_stance(self, msg: MultiDOFJointState) -> None:
         """A stance message: a new stance starts a build (the same one changes nothing)."""
         s = self.settings
-        contacts = contacts_from_msg(msg)
+        contacts = contacts_from_msg(msg, plane_tolerance=s.plane_tolerance)
         with self._cv:
             previous = self._stance
         stance = derive_stance(contacts, s.limbs, s.robot.L, s.wall_tolerance, previous)
@@ -359,7 +242,8 @@ class PlannerNode(Transitions, PlanServices, LifecycleNode):
     def on_load(self, msg: WrenchStamped) -> None:
         """A load message: a new load starts a build (once there is a stance)."""
         W = self.settings.robot.W
-        load = normalise_load(load_from_msg(msg), W)
+        load = normalise_load(load_from_msg(msg, plane_tolerance=self.settings.plane_tolerance),
+                              W)
         check_load(load, self.settings.robot)
         s = self.settings
         with self._cv:
@@ -370,6 +254,27 @@ class PlannerNode(Transitions, PlanServices, LifecycleNode):
                 self.say("info", f"load {load_text(load, W)} noted; waiting for a stance")
                 return
             self._request_build_locked(f"load {load_text(load, W)}")
+
+    @guarded("holds")
+    def on_holds(self, msg: PointCloud2) -> None:
+        """``~/holds``: the holds climbs may stand on (an empty cloud: generated footholds
+        again)."""
+        s = self.settings
+        holds = holds_from_cloud(msg, s.robot.L, s.wall_tolerance, s.plane_tolerance)
+        with self._cv:
+            self._holds = holds if len(holds) else None
+            active = self._active
+        if not len(holds):
+            self.say("info", "holds: empty cloud; climbs use footholds every "
+                             f"{s.climb_foothold_spacing:g} m again")
+            return
+        mu = [h.mu for h in holds]
+        self.say("info", f"holds: {len(holds.on('left'))} on the left wall, "
+                         f"{len(holds.on('right'))} on the right, mu {min(mu):g}..{max(mu):g}; "
+                         "climbs stand on them")
+        if active is not None:
+            self.publish(self.pub_markers,
+                         lambda: markers_to_msg(self.scene(active), self._header(), clear=False))
 
     @guarded("joint_states")
     def on_joint_states(self, msg: JointState) -> None:
@@ -383,9 +288,12 @@ class PlannerNode(Transitions, PlanServices, LifecycleNode):
         with self._cv:
             self._joint = reading
             self._cv.notify_all()
-            stance = self._stance
+            stance, active, shown = self._stance, self._active, self._map_sheet
         if stance is None or not all(n in reading.names for n in stance.joint_names):
             return
+        if (active is not None and active.job.generation == self._generation
+                and shown != (active.job.generation, self.current_sheet(active))):
+            self._publish_current_map(active)  # the robot moved onto the other sheet
         # the right limb's pose is a fact the joints show: a FW of the other pose is wrong
         model = PlanarClimber(stance.params_for(self.settings.robot), pose=self._pose)
         th = [reading.value(n) for n in stance.joint_names]
@@ -473,10 +381,40 @@ class PlannerNode(Transitions, PlanServices, LifecycleNode):
         self.publish_diagnostics()
 
     def _publish_fw(self, active: Active) -> None:
-        """The latched outputs of a served FW: its map and its cells as markers."""
-        self.publish(self.pub_map, lambda: occupancy_to_msg(active.grid, self._header()))
+        """The latched outputs of a served FW: the map of each sheet, the map of the current
+        configuration's sheet and the cells as markers."""
+        for sheet, pub in self.pub_sheets.items():
+            self.publish(pub, lambda sheet=sheet: occupancy_to_msg(active.grids[sheet],
+                                                                   self._header()))
+        self._publish_current_map(active)
         self.publish(self.pub_markers,
                      lambda: markers_to_msg(self.scene(active, cells=True), self._header()))
+
+    def current_sheet(self, active: Active) -> str:
+        """The sheet the robot's configuration is on (from its latest joint state; the
+        ``left_elbow`` sheet before one, or when it does not fit the stance)."""
+        with self._cv:
+            reading = self._joint
+        if reading is not None:
+            try:
+                q = q_from_reading(reading, active.stance, active.model,
+                                   self.settings.loop_tolerance)
+                return sheet_of(q)
+            except FwsError:
+                pass
+        return active.sheet
+
+    def current_grid(self, active: Active) -> OccupancyData:
+        """The raster of :meth:`current_sheet`: what ``~/force_workspace`` and
+        ``~/get_force_workspace`` give."""
+        return active.grids[self.current_sheet(active)]
+
+    def _publish_current_map(self, active: Active) -> None:
+        """``~/force_workspace``: the current configuration's sheet (again if it changed)."""
+        sheet = self.current_sheet(active)
+        with self._cv:
+            self._map_sheet = (active.job.generation, sheet)
+        self.publish(self.pub_map, lambda: occupancy_to_msg(active.grids[sheet], self._header()))
 
     # ------------------------------------------------------------- waiting
     def wait_active(self, timeout: float | None = None) -> Active:

@@ -39,7 +39,7 @@ from fws_planner.planning.stance import WORLD, chain, q_from_reading
 from fws_planner.ros.inputs import stance_key
 from fws_planner.ros.worker import Active
 from msg_adapters.grid import occupancy_to_msg
-from msg_adapters.markers import MarkerScene, markers_to_msg
+from msg_adapters.markers import MarkerScene, hold_positions, markers_to_msg
 from msg_adapters.paths import (
     Endpoint,
     PlanRequest,
@@ -78,7 +78,7 @@ class PlanServices:
         """``~/get_force_workspace``: the current FW's body-space raster."""
         try:
             active = self.wait_active()
-            resp.map = occupancy_to_msg(active.grid, self._header())
+            resp.map = occupancy_to_msg(self.current_grid(active), self._header())
         except FwsError as exc:
             self.refuse("get_force_workspace", exc)
         except Exception as exc:
@@ -91,7 +91,7 @@ class PlanServices:
         resp.plan = Path()
         resp.plan.header = self._header()
         try:
-            request = plan_request_from_msg(req)
+            request = plan_request_from_msg(req, plane_tolerance=self.settings.plane_tolerance)
             cp, start = self._plan_held(what, fn, request)
             resp.plan = chart_path_to_msg(cp, self._header(), start=start)
             self.count("plans_served")
@@ -121,10 +121,11 @@ class PlanServices:
             active = self.wait_active()
             cp = fn(request, active)
             with self._cv:
+                used = self._holds_used.pop(id(cp), None)
                 if self._closing:
                     raise PlanningError("the node is shutting down; nothing sent", "shutdown")
                 if self._active is active:
-                    return cp, self._publish_plan(cp)
+                    return cp, self._publish_plan(cp, used)
                 now = self._stance.chart if self._stance is not None else "none"
             self.say("info", f"{what}: the stance, load or pose changed while planning (planned "
                              f"in {active.stance.chart} h={active.stance.h:.4f} m, generation "
@@ -195,14 +196,21 @@ class PlanServices:
             raise InputError(f"plan_climb needs a goal in {WORLD!r} (a body position), got "
                              f"{request.goal.frame!r}")
         start = self._start_q(active, request, deadline)
+        with self._cv:
+            holds = self._holds
         cp, parts = climb_path(active.model, active.stance, start,
                                (request.goal.x, request.goal.y), request.tolerance,
-                               self.settings.climb_options(), self._cache)
+                               self.settings.climb_options(), self._cache, holds=holds)
         # timed again with the body the joints carry in each stance (the gait times it
         # with the waypoints' body positions only)
         cp = retimed(cp, self.settings.law, [carried_body(model) for _stance, model in parts])
         self._verify_climb(cp, parts)
         with self._cv:
+            L = self.settings.robot.L
+            self._holds_used[id(cp)] = np.unique(np.array(
+                [xy for stance, _m in parts for xy in ((0.0, stance.y_left),
+                                                       (L, stance.y_right))],
+                dtype=float).reshape(-1, 2), axis=0)  # the places the climb stands on
             for stance, model in parts:
                 self._climb_poses[stance_key(stance)] = model.pose
             while len(self._climb_poses) > CLIMB_POSES:  # bounded: the oldest go first
@@ -230,11 +238,12 @@ class PlanServices:
                                     f"{max(gaps):.3g} m)")
 
     # ------------------------------------------------------------- publishing
-    def _publish_plan(self, cp: ChartPath) -> Time:
+    def _publish_plan(self, cp: ChartPath, holds_used: np.ndarray | None = None) -> Time:
         """A served plan's trajectory segments, body path and markers; the plan's start (the
         node clock's now): the first segment's stamp is zero (start on receipt), each next
         one's and every body-path pose's the start plus its time from the start (to the
-        nanosecond). The segments carry ``effort`` only if ``trajectory_effort``."""
+        nanosecond). The segments carry ``effort`` only if ``trajectory_effort``; the
+        markers show ``holds_used`` (planar (x, y) m: a climb's contact places)."""
         now = self.get_clock().now().to_msg()
         effort = self.settings.trajectory_effort
         for k, seg in enumerate(trajectory_segments(cp)):
@@ -247,18 +256,21 @@ class PlanServices:
             bodies = np.array([p.body for p in cp.points], dtype=float)
             transfers = np.array([cp.points[i].body for i in cp.transfers()],
                                  dtype=float).reshape(-1, 2)
-            scene = self.scene(active, path=bodies, transfers=transfers).with_path_sheets(
+            scene = self.scene(active, path=bodies, transfers=transfers,
+                               holds_used=holds_used).with_path_sheets(
                 active.sheets([p.q for p in cp.points]))
             self.pub_markers.publish(markers_to_msg(scene, self._header(), clear=False))
         return now
 
     def scene(self, active: Active, path: np.ndarray | None = None,
-              transfers: np.ndarray | None = None, cells: bool = False) -> MarkerScene:
+              transfers: np.ndarray | None = None, cells: bool = False,
+              holds_used: np.ndarray | None = None) -> MarkerScene:
         """The ~/markers scene: the FW's cells (if ``cells``), a plan's body path and
-        transfer points (world, m), and the robot as its joint state shows it."""
+        transfer points (world, m), the robot as its joint state shows it, and the holds
+        of ``~/holds`` (coloured by coefficient) with those a climb uses."""
         robot = np.zeros((0, 2))
         with self._cv:
-            reading = self._joint
+            reading, holds = self._joint, self._holds
         if reading is not None:
             try:
                 q = q_from_reading(reading, active.stance, active.model,
@@ -266,11 +278,15 @@ class PlanServices:
                 robot = chain(active.model, active.stance, q).polyline()
             except FwsError:
                 pass
+        L = self.settings.robot.L
         return MarkerScene(cells=active.scene_cells if cells else {},
                            cell_size=active.scene_cell_size,
                            path=np.zeros((0, 2)) if path is None else path,
                            transfers=np.zeros((0, 2)) if transfers is None else transfers,
-                           robot=robot)
+                           robot=robot,
+                           holds=hold_positions(holds, L) if holds else np.zeros((0, 2)),
+                           hold_mu=np.array([h.mu for h in holds]) if holds else np.zeros(0),
+                           holds_used=np.zeros((0, 2)) if holds_used is None else holds_used)
 
 
 def carried_body(model: Any) -> BodyOf:

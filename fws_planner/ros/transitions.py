@@ -23,7 +23,7 @@ from nav_msgs.srv import GetMap, GetPlan
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rclpy.lifecycle.publisher import LifecyclePublisher
 from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import JointState, MultiDOFJointState
+from sensor_msgs.msg import JointState, MultiDOFJointState, PointCloud2
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -31,6 +31,7 @@ from fws_planner.exceptions import FwsError
 from fws_planner.ros.runtime import latched, reliable, service_queue
 from fws_planner.ros.settings import settings_from
 from fws_planner.ros.worker import Builder, cache_of
+from msg_adapters.grid import SHEETS
 
 
 class Transitions:
@@ -82,7 +83,9 @@ class Transitions:
                 (MultiDOFJointState, "stance", self.on_stance, reliable()),
                 (WrenchStamped, "load", self.on_load, reliable()),
                 # best effort receives reliable and best-effort (sensor data) publishers
-                (JointState, "joint_states", self.on_joint_states, qos_profile_sensor_data)):
+                (JointState, "joint_states", self.on_joint_states, qos_profile_sensor_data),
+                # the holds a perception node publishes latched, as the design note says
+                (PointCloud2, "~/holds", self.on_holds, latched())):
             self._subscriptions_in.append(self.create_subscription(
                 kind, topic, callback, qos, callback_group=self._group_inputs))
         with self._cv:
@@ -165,8 +168,11 @@ class Transitions:
         self.pub_body_path = pub(Path, "~/body_path", latched())
         # a late subscriber gets the FW's cells and the latest plan on top of them
         self.pub_markers = pub(MarkerArray, "~/markers", latched(4))
+        # one map per sheet of the left limb; ~/force_workspace is the current one's
+        self.pub_sheets = {sheet: pub(OccupancyGrid, f"~/force_workspace/{sheet}", latched())
+                           for sheet in SHEETS}
         self._outputs = [self.pub_trajectory, self.pub_map, self.pub_body_path,
-                         self.pub_markers]
+                         self.pub_markers, *self.pub_sheets.values()]
         requests = service_queue()
         for kind, name, handler in ((GetPlan, "~/plan", self.srv_plan),
                                     (GetPlan, "~/plan_climb", self.srv_plan_climb),
