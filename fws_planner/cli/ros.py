@@ -68,9 +68,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--png", type=Path, required=True, metavar="FILE.png",
                    help="write the map here")
     m.add_argument("--sheet", choices=("elbow_down", "elbow_up"),
-                   help="the left limb's elbow the map is for (default: the sheet of the "
-                        "node's left_elbow parameter, from ~/get_force_workspace; the other "
-                        "from the latched ~/force_workspace/<sheet> if the node publishes it)")
+                   help="the left limb's elbow the map is for, from the latched "
+                        "~/force_workspace/<sheet> (default: ~/get_force_workspace, the sheet "
+                        "the robot's configuration is on)")
     _common(m)
     s = actions.add_parser("status", help="print the planner's ~/status lines as they come")
     stop = s.add_mutually_exclusive_group()
@@ -195,17 +195,18 @@ def _map(ex: Any, args: argparse.Namespace) -> int:
     answer = ex.fetch_map(args.sheet)
     grid, where = answer.grid, answer.source
     ny, nx = grid.data.shape
-    sheet_text = answer.sheet.replace("_", " ") if answer.sheet else "sheet not known"
+    sheet_text = ("the sheet of the robot's configuration" if answer.sheet == "current"
+                  else f"left {answer.sheet.replace('_', ' ')}")
     info = {"planner": ex.planner, "source": where, "frame": "world", "axes": "x, z",
             "width": nx, "height": ny, "resolution": grid.resolution,
             "origin": list(grid.origin), "sheet": answer.sheet}
-    save_map_png(grid, args.png, f"{where} (left {sheet_text}), {nx} x {ny} cells of "
+    save_map_png(grid, args.png, f"{where} ({sheet_text}), {nx} x {ny} cells of "
                                  f"{grid.resolution:g} m",
                  {"Software": "fws ros map", "fws_map": json.dumps(info)})
     feasible = int((grid.data == 0).sum())
     print(f"{where}: {nx} x {ny} cells of {grid.resolution:g} m from (x, z) = "
           f"({grid.origin[0]:.4f}, {grid.origin[1]:.4f}) m in world, {feasible} feasible, "
-          f"left {sheet_text}; wrote {args.png}", file=sys.stderr)
+          f"{sheet_text}; wrote {args.png}", file=sys.stderr)
     return 0
 
 

@@ -35,7 +35,6 @@ from typing import Any
 import numpy as np
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetMap
-from rcl_interfaces.srv import GetParameters
 
 from fws_planner.exceptions import InputError
 from fws_planner.planning.stance import WORLD
@@ -61,7 +60,6 @@ AFTER_ANSWER = 2.0
 STATUS_MATCH = 5.0
 #: The sheets of the body-space map (the left limb's elbow), by ``--sheet`` name, as the
 #: node's ``left_elbow`` parameter spells them.
-SHEETS = {"elbow_down": "down", "elbow_up": "up"}
 
 #: PNG layout: pixels around the raster (left, right, bottom, top) and the raster's size
 #: in pixels of its longer side at most (each cell a square of whole pixels).
@@ -246,33 +244,15 @@ class Executive:
         return xz.tolist()
 
     # ----------------------------------------------------------------- the map
-    def node_sheet(self) -> str | None:
-        """The sheet the planner serves (``elbow_down`` or ``elbow_up``, from its
-        ``left_elbow`` parameter), or None if its parameters do not say in time."""
-        cl = self.client.node.create_client(GetParameters, f"{self.planner}/get_parameters")
-        try:
-            if not cl.wait_for_service(timeout_sec=self.remaining()):
-                return None
-            try:
-                resp = self.client.call(cl, GetParameters.Request(names=["left_elbow"]),
-                                        max(self.remaining(), 0.1))
-            except TimeoutError:
-                return None
-            value = resp.values[0].string_value if resp.values else ""
-            return next((k for k, v in SHEETS.items() if v == value), None)
-        finally:
-            self.client.node.destroy_client(cl)
-
     def fetch_map(self, sheet: str | None = None) -> MapAnswer:
         """The planner's force workspace in body space and its sheet.
 
         Parameters
         ----------
         sheet : str, optional
-            ``elbow_down`` or ``elbow_up``: the sheet wanted; None: the one the planner
-            serves on ``~/get_force_workspace`` (its ``left_elbow`` parameter's). The other
-            sheet comes from the latched ``~/force_workspace/<sheet>`` if the planner
-            publishes it (InputError if not).
+            ``elbow_down`` or ``elbow_up``: that sheet, from the latched
+            ``~/force_workspace/<sheet>``; None: ``~/get_force_workspace``, the sheet the
+            robot's configuration is on (``current``).
 
         Returns
         -------
@@ -281,24 +261,21 @@ class Executive:
 
         Raises
         ------
-        NoAnswerError, EmptyAnswerError, InputError
+        NoAnswerError, EmptyAnswerError
         """
         what = "get_force_workspace"
         first = self._ready(self.client.map_client, what)
-        serves = self.node_sheet()
-        if sheet is not None and serves is not None and serves != sheet:
+        if sheet is not None:
+            topic = f"{self.planner}/force_workspace/{sheet}"
             msg = self._latched_sheet(sheet)
             if msg is None:
-                raise InputError(f"{self.planner} serves the {serves} sheet, not {sheet}, and "
-                                 f"publishes no {self.planner}/force_workspace/{sheet}: set "
-                                 f"its left_elbow parameter to {SHEETS[sheet]!r} for it")
-            return MapAnswer(occupancy_from_msg(msg), sheet,
-                             f"{self.planner}/force_workspace/{sheet}")
+                raise NoAnswerError(f"no map on {topic} within {AFTER_ANSWER:g} s (no FW "
+                                    f"served yet?); {self.reason(first, what)}")
+            return MapAnswer(occupancy_from_msg(msg), sheet, topic)
         resp = self._call(self.client.map_client, GetMap.Request(), what)
         if not resp.map.data:  # the empty answer of a refusal (no stance, inactive, ...)
             raise EmptyAnswerError(self.reason(first, what))
-        return MapAnswer(occupancy_from_msg(resp.map), serves if serves is not None else sheet,
-                         f"{self.planner}/{what}")
+        return MapAnswer(occupancy_from_msg(resp.map), "current", f"{self.planner}/{what}")
 
     def _latched_sheet(self, sheet: str) -> OccupancyGrid | None:
         """The last non-empty grid on ``~/force_workspace/<sheet>`` (latched), or None if

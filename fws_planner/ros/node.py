@@ -143,7 +143,6 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
         self._group_inputs = MutuallyExclusiveCallbackGroup()
         self._group_services = ReentrantCallbackGroup()
         self._group_timers = MutuallyExclusiveCallbackGroup()
-        self._subscriptions_in: list[Any] = []
         self._map_sheet: tuple[int, str] | None = None  # (generation, sheet) of ~/force_workspace
         self._outputs: list[Any] = []
         self._diag_timer: Any = None
@@ -155,8 +154,11 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
         self.add_post_set_parameters_callback(self._apply_parameters)
 
     def _reset_state(self) -> None:
-        """Forget the stance, load, joint state and FW (at construction and cleanup)."""
+        """Forget the stance, load, joint state and FW (at construction and cleanup), and
+        the trajectory segments not sent yet."""
         with self._cv:
+            for timer in getattr(self, "_segment_timers", ()):
+                timer.cancel()
             self._stance: Stance | None = None
             self._recent: list[Stance] = []
             self._load: tuple[float, float, float] | None = None
@@ -169,6 +171,7 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
             self._build_error: tuple[int, str] | None = None
             self._holds: HoldSet | None = None  # from ~/holds; None: generated footholds
             self._holds_used: dict[int, Any] = {}  # a climb's contact places, until published
+            self._segment_timers: list[threading.Timer] = []  # later segments not sent yet
             self._cv.notify_all()
 
     # ------------------------------------------------------------- parameters
@@ -218,6 +221,8 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
     @guarded("stance")
     def on_stance(self, msg: MultiDOFJointState) -> None:
         """A stance message: a new stance starts a build (the same one changes nothing)."""
+        if not self.configured:
+            return
         s = self.settings
         contacts = contacts_from_msg(msg, plane_tolerance=s.plane_tolerance)
         with self._cv:
@@ -241,6 +246,8 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
     @guarded("load")
     def on_load(self, msg: WrenchStamped) -> None:
         """A load message: a new load starts a build (once there is a stance)."""
+        if not self.configured:
+            return
         W = self.settings.robot.W
         load = normalise_load(load_from_msg(msg, plane_tolerance=self.settings.plane_tolerance),
                               W)
@@ -259,6 +266,8 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
     def on_holds(self, msg: PointCloud2) -> None:
         """``~/holds``: the holds climbs may stand on (an empty cloud: generated footholds
         again)."""
+        if not self.configured:
+            return
         s = self.settings
         holds = holds_from_cloud(msg, s.robot.L, s.wall_tolerance, s.plane_tolerance)
         with self._cv:
@@ -280,6 +289,8 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
     def on_joint_states(self, msg: JointState) -> None:
         """A joint state: kept for plans from the current configuration; one that shows the
         right limb in the other pose rebuilds the FW in that pose."""
+        if not self.configured:
+            return
         reading = joint_state_from_msg(msg)
         check_joint_names(reading, self.settings.limbs)
         with self._cv:
@@ -311,6 +322,8 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
             return
         self._generation += 1
         self._active = None
+        if not self._serving:  # inactive: built when activated
+            return
         job = Job(self._generation, self._stance, self._load, self._pose, self.settings)
         self.say("info", f"{why}: building FW (P={job.pose}, depth {job.settings.depth})")
         self._builder.submit(job)
@@ -490,6 +503,7 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
             self._closing = True
             self._serving = False
             self._cv.notify_all()
+        self.cancel_segments()
         if self._builder is not None:
             self._builder.stop()
 

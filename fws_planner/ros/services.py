@@ -12,6 +12,7 @@ gets an empty plan (or map), the reason on ``~/status``.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -54,6 +55,9 @@ from msg_adapters.trajectory import trajectory_to_msg
 CLIMB_POSES = 256
 #: Times a request is planned again when the stance or load changed while it was planned.
 REPLANS = 2
+#: How long before its start a later trajectory segment of a plan is sent (s), at most half
+#: the transfer before it: the segment before has ended by then.
+SEGMENT_LEAD = 0.2
 #: Configurations of each climb segment whose d* is checked again by the LP route.
 LP_SAMPLES = 5
 
@@ -246,9 +250,19 @@ class PlanServices:
         markers show ``holds_used`` (planar (x, y) m: a climb's contact places)."""
         now = self.get_clock().now().to_msg()
         effort = self.settings.trajectory_effort
-        for k, seg in enumerate(trajectory_segments(cp)):
+        self.cancel_segments()  # a new plan replaces what an older one still had to send
+        segments = trajectory_segments(cp)
+        for k, seg in enumerate(segments):
             stamp = Time() if k == 0 else time_after(now, seg.start)
-            self.pub_trajectory.publish(trajectory_to_msg(seg, stamp, effort=effort))
+            msg = trajectory_to_msg(seg, stamp, effort=effort)
+            if k == 0:
+                self.pub_trajectory.publish(msg)
+                continue
+            # a controller replaces its trajectory with each message it gets: a later
+            # segment goes out when it is due (a little ahead), once the one before is done
+            prev = segments[k - 1]
+            gap = seg.start - (prev.start + float(prev.times[-1]))
+            self._schedule_segment(msg, seg.start - min(SEGMENT_LEAD, max(gap, 0.0) / 2))
         self.pub_body_path.publish(body_path_to_msg(cp, self._header(), start=now))
         with self._cv:
             active = self._active
@@ -261,6 +275,29 @@ class PlanServices:
                 active.sheets([p.q for p in cp.points]))
             self.pub_markers.publish(markers_to_msg(scene, self._header(), clear=False))
         return now
+
+    def _schedule_segment(self, msg: Any, delay: float) -> None:
+        """Publish the trajectory ``msg`` on ``~/joint_trajectory`` in ``delay`` s."""
+        timer = threading.Timer(max(delay, 0.0), self._send_segment, args=(msg,))
+        timer.daemon = True
+        with self._cv:
+            self._segment_timers.append(timer)
+        timer.start()
+
+    def _send_segment(self, msg: Any) -> None:
+        with self._cv:
+            me = threading.current_thread()
+            self._segment_timers = [t for t in self._segment_timers if t is not me]
+            if not self._serving:
+                return
+        self.publish(self.pub_trajectory, lambda: msg)
+
+    def cancel_segments(self) -> None:
+        """Forget the trajectory segments not sent yet (a new plan, deactivate, close)."""
+        with self._cv:
+            timers, self._segment_timers = self._segment_timers, []
+        for t in timers:
+            t.cancel()
 
     def scene(self, active: Active, path: np.ndarray | None = None,
               transfers: np.ndarray | None = None, cells: bool = False,

@@ -6,11 +6,15 @@
 - ``configure`` validates every parameter (:func:`fws_planner.ros.settings.settings_from`),
   opens the FW cache, starts the builder and creates the outputs, the services and the
   diagnostics timer; a refused parameter fails the transition with one line;
-- ``activate`` subscribes to the inputs and starts serving: the lifecycle publishers
-  publish and the services plan (the latched map of a FW already held is sent again);
-- ``deactivate`` unsubscribes; every request is answered empty with the reason;
-- ``cleanup`` and ``shutdown`` release the builder, the cache, the outputs, the services,
-  the timer and the held stance, load and FW; ``shutdown`` works from any state.
+- ``activate`` starts serving: the lifecycle publishers publish, the services plan, a
+  stance that came while inactive builds its FW (the latched map of a FW already held is
+  sent again);
+- ``deactivate`` stops serving: every request is answered empty with the reason, nothing
+  is built or published; the inputs are still read;
+- ``cleanup`` and ``shutdown`` release the builder, the cache, the timer and the held
+  stance, load and FW; ``shutdown`` works from any state. Publishers, subscriptions and
+  services are made at the first configure and kept for the node's life (unconfigured they
+  publish nothing, ignore their input and refuse requests): see :meth:`_release`.
 
 :meth:`Transitions.start` (configure, then activate) is what ``autostart`` does.
 """
@@ -21,7 +25,6 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetMap, GetPlan
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
-from rclpy.lifecycle.publisher import LifecyclePublisher
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState, MultiDOFJointState, PointCloud2
 from trajectory_msgs.msg import JointTrajectory
@@ -68,7 +71,9 @@ class Transitions:
         self._cache = cache_of(self.settings)
         self._builder = Builder(self._build)
         self._reset_state()
-        self._create_outputs()
+        if not self._outputs:  # made once, at the first configure, and kept (see the module)
+            self._create_outputs()
+            self._create_inputs()
         self._diag_timer = self.create_timer(self.settings.diagnostics_period,
                                              self.publish_diagnostics,
                                              callback_group=self._group_timers)
@@ -77,20 +82,13 @@ class Transitions:
         return super().on_configure(state)
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Subscribe to the inputs; the outputs publish and the services answer."""
+        """Serve: the outputs publish, the services plan, a stance held builds its FW."""
         ret = super().on_activate(state)  # the lifecycle publishers
-        for kind, topic, callback, qos in (
-                (MultiDOFJointState, "stance", self.on_stance, reliable()),
-                (WrenchStamped, "load", self.on_load, reliable()),
-                # best effort receives reliable and best-effort (sensor data) publishers
-                (JointState, "joint_states", self.on_joint_states, qos_profile_sensor_data),
-                # the holds a perception node publishes latched, as the design note says
-                (PointCloud2, "~/holds", self.on_holds, latched())):
-            self._subscriptions_in.append(self.create_subscription(
-                kind, topic, callback, qos, callback_group=self._group_inputs))
         with self._cv:
             self._serving = True
             active = self._active
+            if active is None and self._stance is not None:  # it came while inactive
+                self._request_build_locked("activate")
         if active is not None:  # what a late subscriber of the latched outputs needs
             self._publish_fw(active)
         self.say("info", f"active: waiting for a stance on {self.resolve_topic_name('stance')}"
@@ -98,62 +96,64 @@ class Transitions:
         return ret
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Unsubscribe from the inputs; requests are answered empty with the reason."""
+        """Stop serving: requests are answered empty with the reason, nothing is built or
+        published (the inputs are still read, so activate starts from the robot's state)."""
         with self._cv:
             self._serving = False
             self._cv.notify_all()
-        self._drop_subscriptions()
-        self.say("info", "inactive: inputs ignored, requests refused until activate")
+        self.cancel_segments()  # the segments of a climb not sent yet are not sent
+        self.say("info", "inactive: requests refused and nothing built until activate")
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Release the outputs, services, timer, builder, cache and held state."""
+        """Release the builder, the cache, the timer and the held state."""
         self._release()
         self.say("info", "cleaned up: unconfigured")
         return super().on_cleanup(state)
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Release everything, from any state."""
-        with self._cv:
-            self._serving = False
-            self._cv.notify_all()
-        self._drop_subscriptions()
         self._release()
         self.say("info", "shut down: finalized")
         return super().on_shutdown(state)
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         """A transition raised: release everything and go back to unconfigured."""
-        self._drop_subscriptions()
         self._release()
         return TransitionCallbackReturn.SUCCESS
 
-    def _drop_subscriptions(self) -> None:
-        for sub in self._subscriptions_in:
-            self.destroy_subscription(sub)
-        self._subscriptions_in = []
-
     def _release(self) -> None:
-        """Stop the builder, destroy the outputs, services and timer, forget the FW."""
+        """Stop serving and the builder, drop the timer, the cache and the held state.
+
+        Publishers, subscriptions and services stay (unconfigured, they publish nothing,
+        ignore what they get and refuse requests): rclpy's multi-threaded executor can
+        fail when one with QoS events is destroyed while another thread builds its wait
+        set ("cannot use Destroyable because destruction was requested"), which would end
+        the node."""
         with self._cv:
             self._serving = False
             self._cv.notify_all()
+        self.cancel_segments()
         if self._builder is not None:
             self._builder.stop()
             self._builder = None
-        if self._diag_timer is not None:
+        if self._diag_timer is not None:  # timers have no QoS events: safe to destroy
             self.destroy_timer(self._diag_timer)
             self._diag_timer = None
-        for entity in self._outputs:
-            if isinstance(entity, LifecyclePublisher):
-                self.destroy_lifecycle_publisher(entity)
-            elif hasattr(entity, "srv_type"):
-                self.destroy_service(entity)
-            else:
-                self.destroy_publisher(entity)
-        self._outputs = []
         self._cache = None
         self._reset_state()
+
+    def _create_inputs(self) -> None:
+        """The subscriptions; their callbacks ignore messages while unconfigured."""
+        for kind, topic, callback, qos in (
+                (MultiDOFJointState, "stance", self.on_stance, reliable()),
+                (WrenchStamped, "load", self.on_load, reliable()),
+                # best effort receives reliable and best-effort (sensor data) publishers
+                (JointState, "joint_states", self.on_joint_states, qos_profile_sensor_data),
+                # the holds a perception node publishes latched, as the design note says
+                (PointCloud2, "~/holds", self.on_holds, latched())):
+            self.create_subscription(kind, topic, callback, qos,
+                                     callback_group=self._group_inputs)
 
     @property
     def lifecycle_state(self) -> str:

@@ -177,8 +177,7 @@ def test_map_png_is_the_nodes_grid_in_world_metres(pair, tmp_path):
     from PIL import Image
 
     png = tmp_path / "map.png"
-    proc = fws("map", "--png", str(png), "--sheet", "elbow_down", "--planner", "fws_planner",
-               "--timeout", "60")
+    proc = fws("map", "--png", str(png), "--planner", "fws_planner", "--timeout", "60")
     assert proc.returncode == 0, proc.stderr + pair.logs_text()
     assert err_lines(proc)[-1].endswith(f"wrote {png}")
     grid = occupancy_from_msg(pair.client.get_map().map)
@@ -192,7 +191,7 @@ def test_map_png_is_the_nodes_grid_in_world_metres(pair, tmp_path):
     assert (info["width"], info["height"]) == (nx, ny) and info["frame"] == "world"
     assert info["resolution"] == pytest.approx(grid.resolution)
     assert info["origin"] == pytest.approx(list(grid.origin))
-    assert info["sheet"] == "elbow_down" and info["planner"] == "/fws_planner"
+    assert info["sheet"] == "current" and info["planner"] == "/fws_planner"
     assert info["source"] == "/fws_planner/get_force_workspace"
     # each cell is drawn at its place, z up: the centre pixel of a cell has its colour
     want = {0: palette.CATEGORY_COLOURS[2], 100: palette.CATEGORY_COLOURS[1],
@@ -207,23 +206,17 @@ def test_map_png_is_the_nodes_grid_in_world_metres(pair, tmp_path):
 
 @pytest.mark.ros
 @pytest.mark.timeout(300)
-def test_map_of_the_other_sheet_comes_from_its_topic_or_is_refused(pair, tmp_path):
-    png, topic = tmp_path / "m.png", "/fws_planner/force_workspace/elbow_up"
-    c = pair.client
-    published = c.wait_for(lambda: c.node.count_publishers(topic) > 0, 3)
-    proc = fws("map", "--png", str(png), "--sheet", "elbow_up", "--timeout", "60")
-    err = err_lines(proc)
-    if published:  # a node that publishes every sheet: the map is that sheet's
-        from PIL import Image
+def test_map_of_a_sheet_comes_from_its_topic(pair, tmp_path):
+    from PIL import Image
 
-        assert proc.returncode == 0, proc.stderr
+    for sheet in ("elbow_down", "elbow_up"):
+        png, topic = tmp_path / f"{sheet}.png", f"/fws_planner/force_workspace/{sheet}"
+        proc = fws("map", "--png", str(png), "--sheet", sheet, "--timeout", "60")
+        assert proc.returncode == 0, proc.stderr + pair.logs_text()
         with Image.open(png) as im:
             info = json.loads(im.text["fws_map"])
-        assert info["sheet"] == "elbow_up" and info["source"] == topic
-    else:  # the node serves its left_elbow sheet only
-        assert proc.returncode == 2, proc.stderr
-        assert len(err) == 1 and "serves the elbow_down sheet, not elbow_up" in err[0], err
-        assert not png.exists()
+        assert info["sheet"] == sheet and info["source"] == topic
+        assert f"left {sheet.replace('_', ' ')}" in err_lines(proc)[-1]
 
 
 @pytest.mark.ros

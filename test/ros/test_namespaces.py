@@ -72,8 +72,7 @@ def test_two_namespaced_pairs_plan_and_execute_independently(tmp_path, launched)
         assert d and d.status[0].name == f"{ns}/fws_planner: force workspace"
         assert d.status[0].hardware_id == f"{ns}/fws_planner"
     first, second = pairs
-    assert wait_until_idle(first.client, 30) and wait_until_idle(second.client, 30)
-    still = _joints(second)
+    still = _joints(second)  # start_pair waited for both mocks' joint states
     n = len(first.client.snapshot("trajectories"))
     resp = first.client.plan(PlanRequest(None, Endpoint("world", *DEMO_GOAL)))
     cp = chart_path_from_msg(resp.plan)

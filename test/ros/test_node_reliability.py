@@ -77,7 +77,7 @@ def fake_planner(**overrides):
 def published(node, monkeypatch) -> list[ChartPath]:
     """The plans the node publishes from now on."""
     sent: list[ChartPath] = []
-    monkeypatch.setattr(node, "_publish_plan", sent.append)
+    monkeypatch.setattr(node, "_publish_plan", lambda cp, holds_used=None: sent.append(cp))
     return sent
 
 

@@ -198,14 +198,19 @@ def test_every_segment_of_a_climb_passes_and_its_stamps_queue_up(pair):
     cp = chart_path_from_msg(resp.plan)
     charts = cp.charts
     assert len(cp.transfers()) >= 1, pair.logs_text()
-    assert c.wait_for(lambda: len(pair.received.since(k)) >= len(charts), 10)
+    assert c.wait_for(lambda: len(pair.received.since(k)) >= len(charts), cp.duration + 10)
     items = pair.received.since(k)
     assert [m.header.frame_id for _, m in items] == charts
     accepted(items)
     st = stamps_ns(resp.plan)
     assert before <= st[0] <= after and np.all(np.diff(st) > 0)
-    for (first, _last), (_r, msg) in zip(cp.segments(), items):
+    ends = []
+    for (first, _last), (received, msg) in zip(cp.segments(), items):
         start = nanoseconds_from_time(msg.header.stamp)
+        if ends:  # a controller replaces its trajectory with each message: a later segment
+            # arrives once the one before has ended, and before it is due
+            assert ends[-1] <= received <= start, (ends[-1], received, start)
+        ends.append(st[first] + nanoseconds_from_time(msg.points[-1].time_from_start))
         # the first starts on receipt; each next one at the absolute time of its first pose
         assert start == (0 if first == 0 else st[first])
         tfs = np.array([nanoseconds_from_time(p.time_from_start) for p in msg.points])
