@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import os
 import random
-import time
 
 import numpy as np
 import pytest
@@ -73,7 +72,9 @@ def test_storm_of_1000_messages_leaves_a_node_that_plans_correctly(pair):
     print(f"storm seed {seed} (FWS_STORM_SEED={seed} replays it)")
     reference_map = occupancy_from_msg(c.get_map().map)
     before = plan_between(pair, START_BODY, DEMO_GOAL)
-    time.sleep(1.0)  # the client's publishers discovered
+    # the client's publishers reach the node (discovery), not a fixed sleep
+    assert c.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pair.pubs.values()),
+                      30), pair.logs_text()
 
     # warm-up: every FW the storm's valid stances need, every lazy buffer
     _dt, warm = storm(c, pair.pubs, storm_items(rng, 200), 1.5)
