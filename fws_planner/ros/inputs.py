@@ -58,12 +58,12 @@ def check_stance_geometry(stance: Stance, robot: ClimberParams) -> None:
     """
     for limb, y in ((stance.left, stance.y_left), (stance.right, stance.y_right)):
         if abs(y) > MAX_HEIGHT:
-            raise InputError(f"contact of {limb} at y={y:.4g} m is more than {MAX_HEIGHT:g} m "
+            raise InputError(f"contact of {limb} at z={y:.4g} m is more than {MAX_HEIGHT:g} m "
                              f"from the origin of {WORLD!r}")
     gap, span = math.hypot(robot.L, stance.h), 2.0 * (robot.a + robot.b)
     if gap > span:
-        raise InputError(f"contacts of {stance.left} (y={stance.y_left:.4g} m) and {stance.right} "
-                         f"(y={stance.y_right:.4g} m) are {gap:.4g} m apart; the pair spans at "
+        raise InputError(f"contacts of {stance.left} (z={stance.y_left:.4g} m) and {stance.right} "
+                         f"(z={stance.y_right:.4g} m) are {gap:.4g} m apart; the pair spans at "
                          f"most 2(a + b) = {span:.4g} m")
 
 

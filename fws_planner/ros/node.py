@@ -240,8 +240,8 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
             self._recent = [*self._recent, stance][-RECENT_STANCES:]
             self._pose = self._climb_poses.get(stance_key(stance), self.settings.pose)
             self._request_build_locked(
-                f"stance {stance.chart} ({stance.left} at y={stance.y_left:.4f} m, "
-                f"{stance.right} at y={stance.y_right:.4f} m, h={stance.h:.4f} m)")
+                f"stance {stance.chart} ({stance.left} at z={stance.y_left:.4f} m, "
+                f"{stance.right} at z={stance.y_right:.4f} m, h={stance.h:.4f} m)")
 
     @guarded("load")
     def on_load(self, msg: WrenchStamped) -> None:
