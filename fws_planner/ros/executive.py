@@ -22,10 +22,8 @@ A planner that does not answer within the timeout raises :class:`NoAnswerError` 
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -36,7 +34,6 @@ import numpy as np
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetMap
 
-from fws_planner.exceptions import InputError
 from fws_planner.planning.stance import WORLD
 from fws_planner.ros import runtime
 from fws_planner.ros.client import PlannerClient
@@ -394,6 +391,7 @@ def save_map_png(grid: OccupancyData, png: str | Path, title: str,
     from matplotlib.patches import Patch
 
     from fws_planner.viz import palette
+    from fws_planner.viz.figure_file import save_figure
 
     _out_of_reach, obstacle, free, mixed = palette.CATEGORY_COLOURS
     colours = (mixed, free, obstacle)  # -1, 0, 1..100
@@ -415,28 +413,7 @@ def save_map_png(grid: OccupancyData, png: str | Path, title: str,
         fig.legend(handles=[Patch(facecolor=c, edgecolor="k", lw=0.5, label=n)
                             for c, n in zip(colours, names)],
                    loc="center right", frameon=False, fontsize=8)
-        return _write_png(fig, Path(png), metadata or {})
+        return save_figure(fig, png, dpi=DPI, metadata=metadata)
     finally:
         plt.close(fig)
 
-
-def _write_png(fig: Any, path: Path, metadata: dict[str, str]) -> Path:
-    if path.is_dir():
-        raise InputError(f"cannot write {path}: it is a directory")
-    tmp = None
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=DPI, metadata=metadata)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        tmp = None
-    except OSError as exc:
-        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
-    finally:
-        if tmp is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-    return path

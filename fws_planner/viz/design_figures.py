@@ -40,6 +40,7 @@ from fws_planner.core.tree import build_force_workspace
 from fws_planner.design import measures as design
 from fws_planner.design.measures import CHART_MEASURES
 from fws_planner.viz import palette
+from fws_planner.viz.figure_file import save_figure
 from fws_planner.viz.maps import legend_handles, plot_body_space
 
 if TYPE_CHECKING:
@@ -115,8 +116,10 @@ def plot_small_multiples(fws: Sequence[ForceWorkspace], titles: Sequence[str], p
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
     fig.tight_layout(rect=(0, 0.06 if brackets else 0.09, 1, 0.95 if suptitle else 1))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=130)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -239,8 +242,10 @@ def plot_design_chart(doc: Mapping[str, Any], path: str | Path,
         bx.set_title(f"the truth lies in [proven, proven + unresolved] (depth "
                      f"{doc.get('depth')})", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=130)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -300,8 +305,10 @@ def plot_measure_line(doc: Mapping[str, Any], path: str | Path,
     ax.set_ylabel(CHART_MEASURES.get(measure, measure))
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=130)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -355,8 +362,10 @@ def plot_bracket_by_depth(rows: Sequence[Mapping[str, Any]], path: str | Path) -
     fig.suptitle("Design areas with bounds: the bracket narrows with depth (percent: "
                  "unresolved / proven)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=130)
+    finally:
+        plt.close(fig)
     return path
 
 

@@ -37,6 +37,7 @@ from matplotlib.patches import Patch, Rectangle
 
 from fws_planner.planning.stance_raster import feasible_at
 from fws_planner.viz import palette
+from fws_planner.viz.figure_file import save_figure
 from fws_planner.viz.maps import draw_robot, draw_walls
 
 if TYPE_CHECKING:
@@ -167,8 +168,10 @@ def save_holds_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=2,
               fontsize=8, frameon=False)
     fig.tight_layout()
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    try:
+        save_figure(fig, png, dpi=120)
+    finally:
+        plt.close(fig)
     return png
 
 

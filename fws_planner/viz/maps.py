@@ -32,6 +32,7 @@ from matplotlib.patches import Patch
 from fws_planner.core.bodyspace import CATEGORY_NAMES, FREE, body_map, leaf_categories
 from fws_planner.core.robot import FEASIBLE
 from fws_planner.viz import palette
+from fws_planner.viz.figure_file import save_figure
 
 if TYPE_CHECKING:
     from types import SimpleNamespace
@@ -144,6 +145,8 @@ def save_map_figure(fw: ForceWorkspace, path: str | Path, space: str = "joint") 
             plot_body_space(fw, ax, elbow=elbow)
     fig.legend(handles=legend_handles(), loc="lower center", ncol=4, frameon=False)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=130)
+    finally:
+        plt.close(fig)
     return path

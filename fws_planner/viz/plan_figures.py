@@ -38,6 +38,7 @@ from matplotlib.patches import Patch
 
 from fws_planner.planning.gait import left_elbow_up
 from fws_planner.viz import palette
+from fws_planner.viz.figure_file import save_figure
 from fws_planner.viz.maps import (
     draw_robot,
     draw_walls,
@@ -115,8 +116,10 @@ def save_path_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
                  f"{fw.depth})")
     fig.legend(handles=legend_handles(), loc="lower center", ncol=4, frameon=False)
     fig.tight_layout(rect=(0, 0.06, 1, 0.95))
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, png, dpi=110)
+    finally:
+        plt.close(fig)
     return png
 
 
@@ -162,8 +165,10 @@ def save_profile_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
     _profiles(axes, fw, path)
     fig.suptitle(title or f"along the {path.weight} path ({path.length_body:.2f} m)")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    try:
+        save_figure(fig, png, dpi=120)
+    finally:
+        plt.close(fig)
     return png
 
 
@@ -192,8 +197,10 @@ def save_plan_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path) -> 
     fig.suptitle(f"{path.weight}-weighted plan, P = {fw.model.pose}, depth {fw.depth}")
     fig.legend(handles=legend_handles(), loc="lower left", ncol=2, frameon=False)
     fig.tight_layout(rect=(0, 0.05, 1, 0.96))
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, png, dpi=110)
+    finally:
+        plt.close(fig)
     return png
 
 
@@ -285,8 +292,10 @@ def save_gait_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2,
               fontsize=8, frameon=False)
     fig.tight_layout()
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    try:
+        save_figure(fig, png, dpi=120)
+    finally:
+        plt.close(fig)
     return png
 
 
