@@ -9,8 +9,9 @@
 * ``bottleneck``: the widest path on a fine grid one level finer
   (:data:`~fws_planner.planning.finegrid.BOTTLENECK_LEVEL`; the largest smallest d*,
   from the maximum spanning tree), then the shortest grid path among the nodes whose d*
-  is at least ``1 - BOTTLENECK_SLACK`` of it, the endpoints' own d* included (start and
-  goal always admitted).
+  is at least ``1 - BOTTLENECK_SLACK`` of it (start and goal always admitted). Where an
+  endpoint's own d* (or that of its attach segment) is below the grid's bottleneck, it is
+  the best any path can keep, and the path keeps at least that value throughout.
 
 Each route starts and ends at the given points inside feasible leaves; a grid route joins
 them to a grid point near them by a certified segment.
@@ -145,9 +146,10 @@ def grid_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, weight: 
         raise no_connection(fw)
     links = segment_costs(fw.model, np.stack([start, t_img]), np.stack([s_img, goal]),
                           Objective("bottleneck", step=step))[1]
-    # within 1 % of the best the path can keep, ends included (an endpoint narrower than
-    # the grid's bottleneck sets it; the path may then dip 1 % below the endpoint's d*)
-    floor = (1.0 - BOTTLENECK_SLACK) * min(widest, end_floor, float(links.min()))
+    # within 1 % of the grid's bottleneck; an endpoint (or its attach segment) narrower than
+    # that sets the path's smallest d* anyway, and the path keeps at least its d* in between
+    ends = min(end_floor, float(links.min()))
+    floor = ends if ends < widest else (1.0 - BOTTLENECK_SLACK) * widest
     allowed = grid.d_star >= floor
     allowed[[s, t]] = True
     _, pred = dijkstra(grid.matrix("distance", allowed=allowed), directed=False, indices=s,

@@ -233,3 +233,25 @@ def test_margin_and_bottleneck_paths_near_the_dense_grid_optimum():
     assert path_cost(fw.model, p.qs, "margin", 5.0, 0.003) <= 1.1 * opt.value
     q = plan(fw, a, b, weight="bottleneck")
     assert verify_path(fw.model, q.qs, 64) >= 0.97 * ref.maximin(a, b)
+
+
+def test_a_bottleneck_path_never_dips_below_an_endpoint_that_sets_its_bottleneck(fw2):
+    """Where an endpoint's d* is below the grid's widest bottleneck, that d* is the best any
+    path can keep: the 1 % slack does not apply, and the path keeps it throughout (densely
+    re-checked), so no other planner's path can keep more."""
+    rng = np.random.default_rng(7)
+    model = fw2.model
+    feas = fw2.centres[fw2.label == FEASIBLE]
+    bound = 0
+    for _ in range(12):
+        a, b = feas[rng.integers(0, len(feas), 2)]
+        try:
+            p = plan(fw2, a, b, weight="bottleneck")
+        except PlanningError:
+            continue
+        ends = float(margin.evaluate(model, np.stack([a, b])).d_star.min())
+        if ends < p.stats["widest_d_star"]:
+            bound += 1
+            assert p.stats["bottleneck_floor"] == pytest.approx(ends, rel=1e-9)
+            assert verify_path(model, p.qs, 64) >= ends * (1 - 1e-6)
+    assert bound >= 3, "too few endpoint-limited pairs to test"
