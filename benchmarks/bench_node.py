@@ -8,10 +8,10 @@ It starts ``python -m fws_planner.node`` alone (a fresh disk cache, a random pri
 ROS_DOMAIN_ID, DDS on loopback); a client node in this process plays the robot (publishes
 ``stance`` and ``joint_states``) and measures:
 
-* round trip of ``~/plan`` on a cached FW (Table 1, depth 6, the default margin weight):
+* round trip of ``~/plan`` on a cached FW (Table 1, the default depth 8 and margin weight):
   call to answer in the client, median and p95 over ``--calls`` calls (target < 50 ms);
 * time from publishing a new stance (a new h, so a new FW) to the node's ``FW ready``
-  status line (Table 1, default depth 6; target < 1.5 s), cold (built) and warm (cache);
+  status line (Table 1, the default depth; target < 1.5 s), cold (built) and warm (cache);
 * resident memory of the node process with 8 FWs cached (target < 300 MB);
 * time from SIGINT to exit (target < 2 s) and the exit status.
 
@@ -38,7 +38,7 @@ import psutil
 from fws_planner.bench import machine_info, replace_marked_block
 from fws_planner.planning.planner import resolve_body
 from fws_planner.planning.stance import Stance, reading_of
-from fws_planner.ros.harness import START_STANCE, Pair, fw_of, start_alone
+from fws_planner.ros.harness import NODE_DEPTH, START_STANCE, Pair, fw_of, start_alone
 from fws_planner.ros.processes import private_domain
 from msg_adapters.joints import joint_state_to_msg
 from msg_adapters.paths import Endpoint, PlanRequest
@@ -147,7 +147,7 @@ def table(s: dict, machine: str) -> str:
         ("`~/plan` round trip on a cached FW (median / p95)",
          f"{s['round_trip_ms_median']:.1f} / {s['round_trip_ms_p95']:.1f} ms", "< 50 ms",
          ok(s["round_trip_ms_median"], TARGETS["round_trip_ms"])),
-        ("new stance message to ready FW, Table 1 depth 6, built (median / max)",
+        (f"new stance message to ready FW, Table 1 depth {NODE_DEPTH}, built (median / max)",
          f"{s['stance_to_fw_cold_s_median']:.3f} / {s['stance_to_fw_cold_s_max']:.3f} s",
          "< 1.5 s", ok(s["stance_to_fw_cold_s_max"], TARGETS["stance_to_fw_s"])),
         ("new stance message to ready FW, from the cache (median)",

@@ -20,7 +20,7 @@
 
 fws_planner:
   ros__parameters:
-    depth: 6
+    depth: 8
     test: default
     weight: margin
     alpha: 5.0

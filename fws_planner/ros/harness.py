@@ -63,6 +63,8 @@ START_STANCE = Stance(MOCK_DEFAULTS["stance.left_limb"][0], MOCK_DEFAULTS["stanc
 START_BODY = tuple(MOCK_DEFAULTS["start_body"][0])
 NAN, INF = math.nan, math.inf
 L = ROBOT.L
+#: The node's default tree depth (the library FWs tests compare the node's with).
+NODE_DEPTH = int(NODE_DEFAULTS["depth"][0])
 
 
 def model_of(stance: Stance, pose: int = 1) -> PlanarClimber:
@@ -70,7 +72,7 @@ def model_of(stance: Stance, pose: int = 1) -> PlanarClimber:
     return PlanarClimber(stance.params_for(ROBOT), pose=pose)
 
 
-def fw_of(stance: Stance, pose: int = 1, depth: int = 6) -> Any:
+def fw_of(stance: Stance, pose: int = 1, depth: int = NODE_DEPTH) -> Any:
     """The library's FW of ``stance`` (the node's default depth)."""
     return build_force_workspace(model_of(stance, pose), depth=depth)
 

@@ -76,7 +76,7 @@ NODE_DEFAULTS: dict[str, tuple[Any, str]] = {
     "pose": (1, "pose P of the right limb (1 elbow-down, 2 elbow-up) assumed for a new "
                 "stance until joint_states show it"),
     "left_elbow": ("down", "branch of the left limb for body-position goals: down or up"),
-    "depth": (6, "finest level of the FW's 2^n-tree"),
+    "depth": (8, "finest level of the FW's 2^n-tree"),
     "test": ("default", "force cell test: default (rigorous) or paper"),
     "weight": ("margin", "edge weight of the search: distance, margin or bottleneck"),
     "alpha": (5.0, "exponent of the margin weight (-)"),

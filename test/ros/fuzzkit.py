@@ -51,7 +51,7 @@ from fws_planner.planning.stance import (
     parse_chart,
     reading_of,
 )
-from fws_planner.ros.harness import ROBOT, START_BODY, START_STANCE, model_of
+from fws_planner.ros.harness import NODE_DEPTH, ROBOT, START_BODY, START_STANCE, model_of
 from fws_planner.ros.node_demo import DEMO_GOAL
 from msg_adapters.contacts import contacts_to_msg
 from msg_adapters.joints import joint_state_to_msg
@@ -96,7 +96,8 @@ REF_FW = {}
 
 def library_fw(h: float = 0.0):
     if h not in REF_FW:
-        REF_FW[h] = build_force_workspace(model_of(Stance("limb1", "limb2", 0.0, h)), depth=6)
+        model = model_of(Stance("limb1", "limb2", 0.0, h))
+        REF_FW[h] = build_force_workspace(model, depth=NODE_DEPTH)
     return REF_FW[h]
 
 

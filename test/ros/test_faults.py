@@ -46,6 +46,7 @@ from fws_planner.planning.cache import FORMAT_VERSION, FwCache, _checksum, cache
 from fws_planner.planning.stance import Stance, pose_from_joint_angles, q_from_joint_angles
 from fws_planner.ros.client import joint_error
 from fws_planner.ros.harness import (
+    NODE_DEPTH,
     START_BODY,
     START_STANCE,
     Pair,
@@ -90,7 +91,7 @@ def gated_factory(tmp_path, launched):
     return start
 
 
-def library_raster(stance: Stance, depth: int = 6, pose: int = 1):
+def library_raster(stance: Stance, depth: int = NODE_DEPTH, pose: int = 1):
     """The library's FW of ``stance`` and the raster ~/get_force_workspace serves of it
     (the sheet of the node's default left elbow, at its default map resolution)."""
     fw = build_force_workspace(model_of(stance, pose), depth=depth)
@@ -141,7 +142,7 @@ def next_diagnostics(client, after, timeout: float = 10.0):
 
 def test_mock_killed_mid_trajectory_and_restarted(pair, tmp_path):
     c = pair.client
-    fw0 = build_force_workspace(model_of(START_STANCE), depth=6)
+    fw0 = build_force_workspace(model_of(START_STANCE), depth=NODE_DEPTH)
     map0 = occupancy_from_msg(c.get_map().map)
     resp = c.plan(PlanRequest(None, Endpoint("world", *DEMO_GOAL)))
     cp = chart_path_from_msg(resp.plan)
@@ -308,8 +309,8 @@ def test_bad_files_in_the_cache_are_detected_rebuilt_and_not_loaded(alone_factor
     paths = {}
     for name, st_ in stances.items():
         model = model_of(st_)
-        fresh.get_or_build(model, 6)
-        paths[name] = fresh.path_for(cache_key(model, 6))
+        fresh.get_or_build(model, NODE_DEPTH)
+        paths[name] = fresh.path_for(cache_key(model, NODE_DEPTH))
     for name, (spoil, _why) in SPOILERS.items():
         spoil(paths[name], paths["sound"])
 
@@ -338,9 +339,10 @@ def test_bad_files_in_the_cache_are_detected_rebuilt_and_not_loaded(alone_factor
     # every bad file was replaced by a sound one; nothing else is in the directory
     check = FwCache(16, cache_dir)
     for name, st_ in stances.items():
-        fw, hit = check.get_or_build(model_of(st_), 6)
+        fw, hit = check.get_or_build(model_of(st_), NODE_DEPTH)
         assert hit, name
-        assert np.array_equal(fw.label, build_force_workspace(model_of(st_), depth=6).label)
+        want = build_force_workspace(model_of(st_), depth=NODE_DEPTH)
+        assert np.array_equal(fw.label, want.label)
     assert check.stats.disk_hits == len(stances) and check.stats.builds == 0
     assert sorted(cache_dir.iterdir()) == sorted(paths.values())
 

@@ -27,7 +27,15 @@ from fws_planner.core.robot import FEASIBLE
 from fws_planner.core.tree import build_force_workspace
 from fws_planner.planning import planner
 from fws_planner.planning.stance import Contact, reading_of
-from fws_planner.ros.harness import ROBOT, START_BODY, START_STANCE, fw_of, load_msg, model_of
+from fws_planner.ros.harness import (
+    NODE_DEPTH,
+    ROBOT,
+    START_BODY,
+    START_STANCE,
+    fw_of,
+    load_msg,
+    model_of,
+)
 from fws_planner.ros.mock_climber import MOCK_DEFAULTS
 from fws_planner.ros.node_demo import DEMO_GOAL
 from fws_planner.ros.settings import NODE_DEFAULTS, ROBOT_DEFAULTS, default_values
@@ -43,7 +51,7 @@ L = ROBOT.L
 HANG = 60.0
 
 
-def library_fw(stance, pose: int = 1, depth: int = 6):
+def library_fw(stance, pose: int = 1, depth: int = NODE_DEPTH):
     return fw_of(stance, pose, depth)
 
 
@@ -253,7 +261,7 @@ def test_the_mock_defaults_are_a_stance_where_planning_succeeds():
 
 def test_shipped_values_are_defaults_that_command_line_parameters_override(tmp_path):
     shipped = settings_mod.config_defaults("fws_planner")
-    assert shipped["robot.W"] == ROBOT_DEFAULTS["W"] and shipped["depth"] == 6
+    assert shipped["robot.W"] == ROBOT_DEFAULTS["W"] and shipped["depth"] == NODE_DEPTH
     assert settings_mod.config_defaults("fws_mock_climber")["stance.left_limb"] == "limb1"
     assert settings_mod.config_defaults("fws_planner", tmp_path / "missing.yaml") == {}
     typed = settings_mod.typed_like(0, 0.5)

@@ -36,6 +36,7 @@ from fws_planner.ros.client import joint_error, wait_until_idle
 from fws_planner.ros.harness import (
     INF,
     NAN,
+    NODE_DEPTH,
     ROBOT,
     START_BODY,
     START_STANCE,
@@ -71,7 +72,7 @@ L = ROBOT.L
 _FWS: dict = {}
 
 
-def library_fw(stance: Stance, pose: int = 1, depth: int = 6):
+def library_fw(stance: Stance, pose: int = 1, depth: int = NODE_DEPTH):
     key = (stance.h, pose, depth)
     if key not in _FWS:
         _FWS[key] = build_force_workspace(model_of(stance, pose), depth=depth)

@@ -100,7 +100,8 @@ def planned(pair, goal=(GOAL[0], 0.0, GOAL[1])):
 
 
 def test_the_mock_publishes_its_contacts_in_the_x_z_plane(pair):
-    msg = pair.client.snapshot("stance")
+    msg = pair.client.wait_for(lambda: pair.client.snapshot("stance"), 10)
+    assert msg is not None, pair.logs_text()
     pts = sorted((t.translation.x, t.translation.y, t.translation.z) for t in msg.transforms)
     assert msg.header.frame_id == "world" and list(msg.joint_names) == ["limb1", "limb2"]
     assert pts == [(0.0, 0.0, Y0), (L, 0.0, Y0)]
