@@ -15,7 +15,11 @@ need not be wrapped (a segment may cross the +-pi seam).
 
 * :func:`certify` - vectorised in floats, all segments at once; a segment whose pieces
   come within 1e-9 of a cell boundary in grid units (a piece along a grid line, a pass
-  through a corner, a tiny piece) is re-checked exactly;
+  through a corner, a tiny piece) is *doubtful*. A doubtful segment is certified at once
+  when every cell that the bounding box of each of its pieces, grown by that margin,
+  touches is feasible (the box holds every point the exact piece can reach, so this is
+  sound and only conservative; it settles the common case of a path through the corner
+  of four feasible cells, vectorised); otherwise it is re-checked exactly;
 * :func:`certify_reference` - exact rational arithmetic (``fractions.Fraction``), one
   segment and one piece at a time, each piece tested at its rational midpoint. The tests
   hold the two to the same answer.
@@ -73,10 +77,47 @@ def certify(fw: ForceWorkspace, a: np.ndarray, b: np.ndarray, exact: bool = True
     if a.shape[0] == 0:
         return np.zeros(0, dtype=bool)
     cells = planner_cells(fw)
-    ok, doubtful = certify_units(cells, (a - cells.lower) / cells.finest,
-                                 (b - cells.lower) / cells.finest)
-    for i in np.nonzero(doubtful)[0]:
-        ok[i] = _certify_one(fw, a[i], b[i]) if exact else False
+    ua, ub = (a - cells.lower) / cells.finest, (b - cells.lower) / cells.finest
+    ok, doubtful = certify_units(cells, ua, ub)
+    if doubtful.any():
+        settled = np.zeros_like(doubtful)
+        settled[doubtful] = neighbourhood_ok(cells, ua[doubtful], ub[doubtful])
+        ok[settled] = True
+        for i in np.nonzero(doubtful & ~settled)[0]:
+            ok[i] = _certify_one(fw, a[i], b[i]) if exact else False
+    return ok
+
+
+def neighbourhood_ok(cells: PlannerCells, ua: np.ndarray, ub: np.ndarray) -> np.ndarray:
+    """A sufficient condition for the certificate, robust to rounding: each piece's
+    bounding box grown by :data:`EXACT_MARGIN` (grid units) touches feasible cells only.
+
+    Every point of the exact segment lies within rounding error of a float piece, and a
+    piece lies in one cell up to its ends, so its grown box holds all the cells the exact
+    piece can meet (at most three per axis, around the cell of its midpoint).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,) bool: True where every such cell is feasible (False proves nothing).
+    """
+    m, n = ua.shape
+    t, owner = _crossings(ua, ub)
+    order = np.lexsort((t, owner))
+    t, owner = t[order], owner[order]
+    same = owner[1:] == owner[:-1]
+    t0, t1, own = t[:-1][same], t[1:][same], owner[:-1][same]
+    d = (ub - ua)[own]
+    p0, p1 = ua[own] + t0[:, None] * d, ua[own] + t1[:, None] * d
+    lo = np.floor(np.minimum(p0, p1) - EXACT_MARGIN).astype(np.int64)
+    hi = np.floor(np.maximum(p0, p1) + EXACT_MARGIN).astype(np.int64)
+    base = np.floor(0.5 * (p0 + p1)).astype(np.int64)
+    ok = np.ones(m, dtype=bool)
+    for off in itertools.product((-1, 0, 1), repeat=n):
+        cell = base + np.array(off, dtype=np.int64)
+        used = np.all((cell >= lo) & (cell <= hi), axis=1)
+        if used.any():
+            np.logical_and.at(ok, own[used], cells.feasible_cells(cell[used]))
     return ok
 
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from test_planner import A_BODY, B_BODY, Shifted
 
 from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
@@ -255,3 +257,28 @@ def test_a_bottleneck_path_never_dips_below_an_endpoint_that_sets_its_bottleneck
             assert p.stats["bottleneck_floor"] == pytest.approx(ends, rel=1e-9)
             assert verify_path(model, p.qs, 64) >= ends * (1 - 1e-6)
     assert bound >= 3, "too few endpoint-limited pairs to test"
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 1e-13, 1e-10, 1e-7]))
+def test_the_neighbourhood_shortcut_never_certifies_what_the_exact_route_refuses(fw2, seed,
+                                                                                  jitter):
+    """Segments between points on a lattice of cell corners, face midpoints and centres
+    (where pieces run along grid lines and through corners), jittered by up to ``jitter``
+    grid units: wherever the vectorised neighbourhood check says yes, so does the rational
+    reference, and certify agrees with the reference everywhere."""
+    from fws_planner.planning.cells import planner_cells
+    from fws_planner.planning.certify import neighbourhood_ok
+
+    rng = np.random.default_rng(seed)
+    cells = planner_cells(fw2)
+    feas = fw2.centres[fw2.label == FEASIBLE]
+    u0 = (feas[rng.integers(0, len(feas), 60)] - cells.lower) / cells.finest
+    ua = np.round(u0 * 2) / 2 + rng.uniform(-jitter, jitter, u0.shape)
+    ub = ua + rng.integers(-3, 4, u0.shape) / 2 + rng.uniform(-jitter, jitter, u0.shape)
+    a, b = cells.lower + ua * cells.finest, cells.lower + ub * cells.finest
+    ref = certify_reference(fw2, a, b)
+    quick = neighbourhood_ok(cells, (a - cells.lower) / cells.finest,
+                             (b - cells.lower) / cells.finest)
+    assert not np.any(quick & ~ref)
+    assert np.array_equal(certify(fw2, a, b), ref)
