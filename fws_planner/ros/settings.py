@@ -12,7 +12,7 @@ Examples
 --------
 >>> s = settings_from(default_values())
 >>> s.limbs, s.depth, s.weight, s.robot.W
-(('limb1', 'limb2', 'limb3'), 6, 'margin', 37.81)
+(('limb1', 'limb2', 'limb3'), 8, 'margin', 37.81)
 >>> settings_from({**default_values(), "depth": 99})
 Traceback (most recent call last):
 ...
