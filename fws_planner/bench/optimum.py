@@ -179,9 +179,8 @@ class DenseGrid:
         the goal through any feasible grid point within ``radius`` steps (that segment's
         cost measured densely); the path's cost measured densely along its polyline
         (samples ``step`` rad apart). None if not connected."""
-        from scipy.sparse.csgraph import dijkstra
 
-        from fws_planner.planning.finegrid import with_ends
+        from fws_planner.planning.finegrid import cheapest_route
 
         obj = Objective("margin", alpha, step=step)
         ends = []
@@ -194,15 +193,10 @@ class DenseGrid:
         (ks, cs), (kt, ct) = ends
         if ks.size == 0 or kt.size == 0:
             return None
-        n = self.points.shape[0]
-        M = with_ends(self._matrix(alpha), ks, cs, kt, ct)
-        _, pred = dijkstra(M, directed=False, indices=n, return_predecessors=True)
-        if pred[n + 1] < 0:
+        found = cheapest_route(self._matrix(alpha), ks, cs, kt, ct)
+        if found is None:
             return None
-        out = [n + 1]
-        while out[-1] != n:
-            out.append(int(pred[out[-1]]))
-        nodes = out[::-1][1:-1]
+        nodes = found[0]
         qs = unwrap(self.model, np.vstack([start, self.points[nodes], goal]))
         return self._result(qs, path_cost(self.model, qs, "margin", alpha, step))
 

@@ -246,22 +246,45 @@ class FineGrid:
         return self._tree
 
 
-def with_ends(mat: scipy.sparse.csr_matrix, starts: np.ndarray, w_start: np.ndarray,
-              ends: np.ndarray, w_end: np.ndarray) -> scipy.sparse.csr_matrix:
-    """``mat`` (N x N) with two more nodes: N joined to ``starts`` and N + 1 to ``ends`` by
-    edges of weights ``w_start`` and ``w_end`` (a Dijkstra from N to N + 1 then chooses how
-    to leave the start and reach the goal by their cost too)."""
-    import scipy.sparse
+def cheapest_route(mat: scipy.sparse.csr_matrix, starts: np.ndarray, w_start: np.ndarray,
+                   ends: np.ndarray, w_end: np.ndarray) -> tuple[list[int], float] | None:
+    """The cheapest path through the symmetric graph ``mat`` (N x N) that enters it at one
+    of ``starts`` (paying ``w_start``) and leaves it at one of ``ends`` (paying ``w_end``):
+    one directed Dijkstra from a virtual node N joined to the starts (its row appended to
+    the CSR arrays, the graph itself not rebuilt), then the best end by its total.
+
+    Returns
+    -------
+    tuple or None
+        (the grid nodes from a start to an end, the total cost), None if no end is reached.
+
+    Examples
+    --------
+    >>> import scipy.sparse
+    >>> m = scipy.sparse.csr_matrix(([1.0, 1.0, 1.0, 1.0], ([0, 1, 1, 2], [1, 0, 2, 1])),
+    ...                             shape=(3, 3))       # a path 0 - 1 - 2
+    >>> cheapest_route(m, np.array([0, 2]), np.array([5.0, 0.5]), np.array([0]),
+    ...                np.array([0.0]))
+    ([2, 1, 0], 2.5)
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
 
     n = mat.shape[0]
-    coo = mat.tocoo()
-    w = np.maximum(np.concatenate([w_start, w_end]), 1e-15)
-    virt = np.concatenate([np.full(starts.size, n), np.full(ends.size, n + 1)])
-    real = np.concatenate([starts, ends])
-    rows = np.concatenate([coo.row, virt, real])
-    cols = np.concatenate([coo.col, real, virt])
-    return scipy.sparse.csr_matrix((np.concatenate([coo.data, w, w]), (rows, cols)),
-                                   shape=(n + 2, n + 2))
+    order = np.argsort(starts, kind="stable")
+    ext = csr_matrix((np.concatenate([mat.data, np.maximum(w_start[order], 1e-15)]),
+                      np.concatenate([mat.indices, starts[order]]),
+                      np.concatenate([mat.indptr, [mat.indptr[-1] + starts.size]])),
+                     shape=(n + 1, n + 1))
+    dist, pred = dijkstra(ext, directed=True, indices=n, return_predecessors=True)
+    total = dist[ends] + w_end
+    if total.size == 0 or not np.isfinite(total.min()):
+        return None
+    k = int(np.argmin(total))
+    out = [int(ends[k])]
+    while pred[out[-1]] != n:
+        out.append(int(pred[out[-1]]))
+    return out[::-1], float(total[k])
 
 
 def fine_grid(fw: ForceWorkspace, level: int = GRID_LEVEL) -> FineGrid:

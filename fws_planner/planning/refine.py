@@ -144,8 +144,8 @@ def smooth(fw: ForceWorkspace, pts: np.ndarray, obj: Objective, passes: int = 2)
         r = mid + 0.25 * (prev - mid)
         q = mid + 0.25 * (nxt - mid)
         ok, cut_cost = segment_checks(fw, r, q, obj)
-        c1 = segment_costs(fw.model, r, mid, obj)[0]
-        c2 = segment_costs(fw.model, mid, q, obj)[0]
+        halves = segment_costs(fw.model, np.vstack([r, mid]), np.vstack([mid, q]), obj)[0]
+        c1, c2 = halves[:k - 2], halves[k - 2:]
         # the pieces between two cuts lie on the old segments (certified already), and
         # the pieces a cut replaces do not overlap those of the next corner
         cut = ok & _no_worse(cut_cost, c1 + c2)

@@ -29,7 +29,12 @@ from fws_planner.exceptions import PlanningError
 from fws_planner.planning import graph as fwgraph
 from fws_planner.planning.cells import planner_cells
 from fws_planner.planning.certify import certify
-from fws_planner.planning.finegrid import BOTTLENECK_LEVEL, FineGrid, fine_grid, with_ends
+from fws_planner.planning.finegrid import (
+    BOTTLENECK_LEVEL,
+    FineGrid,
+    cheapest_route,
+    fine_grid,
+)
 from fws_planner.planning.objective import Objective, segment_costs
 
 if TYPE_CHECKING:
@@ -152,7 +157,7 @@ def grid_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, weight: 
     floor = ends if ends < widest else (1.0 - BOTTLENECK_SLACK) * widest
     allowed = grid.d_star >= floor
     allowed[[s, t]] = True
-    _, pred = dijkstra(grid.matrix("distance", allowed=allowed), directed=False, indices=s,
+    _, pred = dijkstra(grid.matrix("distance", allowed=allowed), directed=True, indices=s,
                        return_predecessors=True)
     if s != t and pred[t] < 0:
         raise no_connection(fw)
@@ -183,7 +188,6 @@ def _margin_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, alpha
     """The least margin cost route, leaving the start and reaching the goal through any
     grid node within :data:`JOIN_RADIUS` steps (the cost near an endpoint of small d*
     dominates the whole path's)."""
-    from scipy.sparse.csgraph import dijkstra
 
     grid = fine_grid(fw)
     obj = Objective("margin", alpha, step=step)
@@ -193,11 +197,9 @@ def _margin_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, alpha
         s, _ = _join(fw, grid, start)
         t, _ = _join(fw, grid, goal)
         s_nodes, s_cost, t_nodes, t_cost = np.array([s]), np.ones(1), np.array([t]), np.ones(1)
-    M = with_ends(grid.matrix("margin", alpha), s_nodes, s_cost, t_nodes, t_cost)
-    n = grid.size
-    _, pred = dijkstra(M, directed=False, indices=n, return_predecessors=True)
-    if pred[n + 1] < 0:
+    found = cheapest_route(grid.matrix("margin", alpha), s_nodes, s_cost, t_nodes, t_cost)
+    if found is None:
         raise no_connection(fw)
-    nodes = grid.path(pred, n, n + 1)[1:-1]
+    nodes = found[0]
     return GridRoute(np.vstack([start, grid.points[nodes], goal]), -np.inf, np.nan,
                      len(nodes))
