@@ -266,14 +266,20 @@ def cheapest_route(mat: scipy.sparse.csr_matrix, starts: np.ndarray, w_start: np
     >>> cheapest_route(m, np.array([0, 2]), np.array([5.0, 0.5]), np.array([0]),
     ...                np.array([0.0]))
     ([2, 1, 0], 2.5)
+    >>> cheapest_route(m, np.array([2, 2]), np.array([9.0, 0.5]), np.array([0, 1]),
+    ...                np.array([4.0, 0.25]))        # a start twice: its cheaper entry
+    ([2, 1], 1.75)
     """
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
     n = mat.shape[0]
-    order = np.argsort(starts, kind="stable")
-    ext = csr_matrix((np.concatenate([mat.data, np.maximum(w_start[order], 1e-15)]),
-                      np.concatenate([mat.indices, starts[order]]),
+    order = np.lexsort((w_start, starts))  # by node, the cheapest entry of each first
+    starts, w_start = starts[order], w_start[order]
+    first = np.concatenate([[True], starts[1:] != starts[:-1]])  # CSR would add duplicates
+    starts, w_start = starts[first], np.maximum(w_start[first], 1e-15)
+    ext = csr_matrix((np.concatenate([mat.data, w_start]),
+                      np.concatenate([mat.indices, starts]),
                       np.concatenate([mat.indptr, [mat.indptr[-1] + starts.size]])),
                      shape=(n + 1, n + 1))
     dist, pred = dijkstra(ext, directed=True, indices=n, return_predecessors=True)

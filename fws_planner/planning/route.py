@@ -188,7 +188,6 @@ def _margin_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, alpha
     """The least margin cost route, leaving the start and reaching the goal through any
     grid node within :data:`JOIN_RADIUS` steps (the cost near an endpoint of small d*
     dominates the whole path's)."""
-
     grid = fine_grid(fw)
     obj = Objective("margin", alpha, step=step)
     s_nodes, s_cost = _links(fw, start, obj, towards=False)

@@ -4,6 +4,8 @@ narrow passage), the fine grid and the widest-path search against brute force.""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -282,3 +284,57 @@ def test_the_neighbourhood_shortcut_never_certifies_what_the_exact_route_refuses
                              (b - cells.lower) / cells.finest)
     assert not np.any(quick & ~ref)
     assert np.array_equal(certify(fw2, a, b), ref)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_cheapest_route_agrees_with_networkx(seed):
+    """The margin route's search (a virtual source row appended to the CSR arrays, one
+    directed Dijkstra, the best end by its total) against networkx on the same graph with
+    a virtual source and sink."""
+    import networkx as nx
+    import scipy.sparse
+
+    from fws_planner.planning.finegrid import cheapest_route
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 40))
+    u, v = rng.integers(0, n, (2, 3 * n))
+    keep = u != v
+    u, v = u[keep], v[keep]
+    w = rng.uniform(0.1, 5.0, u.size)
+    g = nx.Graph()
+    g.add_nodes_from(range(n))
+    for a, b, c in zip(u, v, w):  # the lighter of parallel edges, as the matrix keeps
+        if not g.has_edge(a, b) or g[a][b]["w"] > c:
+            g.add_edge(int(a), int(b), w=float(c))
+    ea = np.array([e[0] for e in g.edges], dtype=np.int64)
+    eb = np.array([e[1] for e in g.edges], dtype=np.int64)
+    ew = np.array([g[a][b]["w"] for a, b in g.edges])
+    mat = scipy.sparse.csr_matrix((np.concatenate([ew, ew]), (np.concatenate([ea, eb]),
+                                   np.concatenate([eb, ea]))), shape=(n, n))
+    starts, ends = rng.integers(0, n, 3), rng.integers(0, n, 3)
+    ws, we = rng.uniform(0.0, 2.0, 3), rng.uniform(0.0, 2.0, 3)
+    h = nx.DiGraph()
+    for a, b in g.edges:
+        h.add_edge(a, b, w=g[a][b]["w"])
+        h.add_edge(b, a, w=g[a][b]["w"])
+    for s_, c in zip(starts, ws):
+        if not h.has_edge("S", int(s_)) or h["S"][int(s_)]["w"] > c:
+            h.add_edge("S", int(s_), w=max(float(c), 1e-15))
+    for t_, c in zip(ends, we):
+        if not h.has_edge(int(t_), "T") or h[int(t_)]["T"]["w"] > c:
+            h.add_edge(int(t_), "T", w=float(c))
+    found = cheapest_route(mat, starts, ws, ends, we)
+    try:
+        want = nx.dijkstra_path_length(h, "S", "T", weight="w")
+    except nx.NetworkXNoPath:
+        assert found is None
+        return
+    nodes, total = found
+    assert total == pytest.approx(want, rel=1e-9, abs=1e-12)
+    assert nodes[0] in set(starts.tolist()) and nodes[-1] in set(ends.tolist())
+    walked = sum(g[a][b]["w"] for a, b in itertools.pairwise(nodes))
+    entry = min(max(c, 1e-15) for s_, c in zip(starts, ws) if s_ == nodes[0])
+    leave = min(c for t_, c in zip(ends, we) if t_ == nodes[-1])
+    assert entry + walked + leave == pytest.approx(want, rel=1e-9, abs=1e-12)
