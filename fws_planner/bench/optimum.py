@@ -179,7 +179,6 @@ class DenseGrid:
         the goal through any feasible grid point within ``radius`` steps (that segment's
         cost measured densely); the path's cost measured densely along its polyline
         (samples ``step`` rad apart). None if not connected."""
-
         from fws_planner.planning.finegrid import cheapest_route
 
         obj = Objective("margin", alpha, step=step)

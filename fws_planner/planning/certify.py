@@ -102,11 +102,7 @@ def neighbourhood_ok(cells: PlannerCells, ua: np.ndarray, ub: np.ndarray) -> np.
         (m,) bool: True where every such cell is feasible (False proves nothing).
     """
     m, n = ua.shape
-    t, owner = _crossings(ua, ub)
-    order = np.lexsort((t, owner))
-    t, owner = t[order], owner[order]
-    same = owner[1:] == owner[:-1]
-    t0, t1, own = t[:-1][same], t[1:][same], owner[:-1][same]
+    t0, t1, own = _pieces(ua, ub)
     d = (ub - ua)[own]
     p0, p1 = ua[own] + t0[:, None] * d, ua[own] + t1[:, None] * d
     lo = np.floor(np.minimum(p0, p1) - EXACT_MARGIN).astype(np.int64)
@@ -133,11 +129,7 @@ def certify_units(cells: PlannerCells, ua: np.ndarray,
         (ok (m,) bool, doubtful (m,) bool).
     """
     m = ua.shape[0]
-    t, owner = _crossings(ua, ub)
-    order = np.lexsort((t, owner))
-    t, owner = t[order], owner[order]
-    same = owner[1:] == owner[:-1]
-    t0, t1, own = t[:-1][same], t[1:][same], owner[:-1][same]
+    t0, t1, own = _pieces(ua, ub)
     p = ua[own] + (0.5 * (t0 + t1))[:, None] * (ub - ua)[own]
     near = np.abs(p - np.round(p)) < EXACT_MARGIN
     # an end point within the margin of a grid line may lie on its other side exactly
@@ -148,6 +140,16 @@ def certify_units(cells: PlannerCells, ua: np.ndarray,
     ok = np.ones(m, dtype=bool)
     np.logical_and.at(ok, own, cells.feasible_cells(np.floor(p).astype(np.int64)))
     return ok, doubtful
+
+
+def _pieces(ua: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pieces of segments ua[i] -> ub[i] (finest-cell units) between consecutive grid
+    crossings: (t0, t1, owner), the parameters of each piece's ends and its segment."""
+    t, owner = _crossings(ua, ub)
+    order = np.lexsort((t, owner))
+    t, owner = t[order], owner[order]
+    same = owner[1:] == owner[:-1]
+    return t[:-1][same], t[1:][same], owner[:-1][same]
 
 
 def _crossings(ua: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

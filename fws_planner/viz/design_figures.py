@@ -116,10 +116,7 @@ def plot_small_multiples(fws: Sequence[ForceWorkspace], titles: Sequence[str], p
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
     fig.tight_layout(rect=(0, 0.06 if brackets else 0.09, 1, 0.95 if suptitle else 1))
-    try:
-        save_figure(fig, path, dpi=130)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=130)
     return path
 
 
@@ -242,10 +239,7 @@ def plot_design_chart(doc: Mapping[str, Any], path: str | Path,
         bx.set_title(f"the truth lies in [proven, proven + unresolved] (depth "
                      f"{doc.get('depth')})", fontsize=9)
     fig.tight_layout()
-    try:
-        save_figure(fig, path, dpi=130)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=130)
     return path
 
 
@@ -305,10 +299,7 @@ def plot_measure_line(doc: Mapping[str, Any], path: str | Path,
     ax.set_ylabel(CHART_MEASURES.get(measure, measure))
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    try:
-        save_figure(fig, path, dpi=130)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=130)
     return path
 
 
@@ -362,10 +353,7 @@ def plot_bracket_by_depth(rows: Sequence[Mapping[str, Any]], path: str | Path) -
     fig.suptitle("Design areas with bounds: the bracket narrows with depth (percent: "
                  "unresolved / proven)", fontsize=9)
     fig.tight_layout()
-    try:
-        save_figure(fig, path, dpi=130)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=130)
     return path
 
 

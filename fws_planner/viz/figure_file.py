@@ -17,7 +17,6 @@ Examples
 >>> out = save_figure(fig, Path(tempfile.mkdtemp()) / "f.png", dpi=50)
 >>> out.read_bytes()[:4] == b"\\x89PNG"
 True
->>> plt.close(fig)
 """
 
 from __future__ import annotations
@@ -31,12 +30,13 @@ from fws_planner.core.files import atomic_write
 
 def save_figure(fig: Any, path: str | Path, dpi: int,
                 metadata: Mapping[str, str] | None = None) -> Path:
-    """Save ``fig`` as a PNG to ``path`` atomically.
+    """Save ``fig`` as a PNG to ``path`` atomically, then close it (also when saving
+    fails, so that a refused path leaks no figure).
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
-        The figure (left open: the caller closes it).
+        The figure (closed on return).
     path : str or pathlib.Path
         The output file; parent folders are created.
     dpi : int
@@ -54,7 +54,12 @@ def save_figure(fig: Any, path: str | Path, dpi: int,
     InputError
         If ``path`` is a directory or cannot be written.
     """
+    import matplotlib.pyplot as plt
+
     path = Path(path)
-    with atomic_write(path, "wb") as fh:
-        fig.savefig(fh, format="png", dpi=dpi, metadata=dict(metadata or {}))
+    try:
+        with atomic_write(path, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=dpi, metadata=dict(metadata or {}))
+    finally:
+        plt.close(fig)
     return path

@@ -168,10 +168,7 @@ def save_holds_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=2,
               fontsize=8, frameon=False)
     fig.tight_layout()
-    try:
-        save_figure(fig, png, dpi=120)
-    finally:
-        plt.close(fig)
+    save_figure(fig, png, dpi=120)
     return png
 
 

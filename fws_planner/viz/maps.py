@@ -145,8 +145,5 @@ def save_map_figure(fw: ForceWorkspace, path: str | Path, space: str = "joint") 
             plot_body_space(fw, ax, elbow=elbow)
     fig.legend(handles=legend_handles(), loc="lower center", ncol=4, frameon=False)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    try:
-        save_figure(fig, path, dpi=130)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=130)
     return path

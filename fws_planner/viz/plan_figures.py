@@ -116,10 +116,7 @@ def save_path_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
                  f"{fw.depth})")
     fig.legend(handles=legend_handles(), loc="lower center", ncol=4, frameon=False)
     fig.tight_layout(rect=(0, 0.06, 1, 0.95))
-    try:
-        save_figure(fig, png, dpi=110)
-    finally:
-        plt.close(fig)
+    save_figure(fig, png, dpi=110)
     return png
 
 
@@ -165,10 +162,7 @@ def save_profile_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
     _profiles(axes, fw, path)
     fig.suptitle(title or f"along the {path.weight} path ({path.length_body:.2f} m)")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
-    try:
-        save_figure(fig, png, dpi=120)
-    finally:
-        plt.close(fig)
+    save_figure(fig, png, dpi=120)
     return png
 
 
@@ -197,10 +191,7 @@ def save_plan_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path) -> 
     fig.suptitle(f"{path.weight}-weighted plan, P = {fw.model.pose}, depth {fw.depth}")
     fig.legend(handles=legend_handles(), loc="lower left", ncol=2, frameon=False)
     fig.tight_layout(rect=(0, 0.05, 1, 0.96))
-    try:
-        save_figure(fig, png, dpi=110)
-    finally:
-        plt.close(fig)
+    save_figure(fig, png, dpi=110)
     return png
 
 
@@ -292,10 +283,7 @@ def save_gait_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2,
               fontsize=8, frameon=False)
     fig.tight_layout()
-    try:
-        save_figure(fig, png, dpi=120)
-    finally:
-        plt.close(fig)
+    save_figure(fig, png, dpi=120)
     return png
 
 

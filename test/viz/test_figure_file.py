@@ -34,6 +34,7 @@ def test_a_save_that_fails_keeps_the_old_figure(tmp_path, monkeypatch):
         monkeypatch.setattr(fig, "savefig", broken)
         with pytest.raises(InputError, match="No space left"):
             save_figure(fig, out, dpi=50)
+        assert not plt.fignum_exists(fig.number)  # closed even when the save failed
     finally:
         plt.close(fig)
     assert out.read_bytes() == b"old"
