@@ -48,7 +48,7 @@ from msg_adapters.paths import (
     chart_path_to_msg,
     plan_request_from_msg,
 )
-from msg_adapters.stamps import time_after
+from msg_adapters.stamps import nanoseconds_from_time, time_after
 from msg_adapters.trajectory import trajectory_to_msg
 
 #: Stances whose climb-chosen pose the node remembers (the oldest are forgotten first).
@@ -262,7 +262,8 @@ class PlanServices:
             # segment goes out when it is due (a little ahead), once the one before is done
             prev = segments[k - 1]
             gap = seg.start - (prev.start + float(prev.times[-1]))
-            self._schedule_segment(msg, seg.start - min(SEGMENT_LEAD, max(gap, 0.0) / 2))
+            due = seg.start - min(SEGMENT_LEAD, max(gap, 0.0) / 2)  # s after ``now``
+            self._schedule_segment(msg, nanoseconds_from_time(time_after(now, due)))
         self.pub_body_path.publish(body_path_to_msg(cp, self._header(), start=now))
         with self._cv:
             active = self._active
@@ -276,8 +277,11 @@ class PlanServices:
             self.pub_markers.publish(markers_to_msg(scene, self._header(), clear=False))
         return now
 
-    def _schedule_segment(self, msg: Any, delay: float) -> None:
-        """Publish the trajectory ``msg`` on ``~/joint_trajectory`` in ``delay`` s."""
+    def _schedule_segment(self, msg: Any, due_ns: int) -> None:
+        """Publish the trajectory ``msg`` on ``~/joint_trajectory`` at ``due_ns`` (the node
+        clock's time, ns): the delay is taken from the clock now, so the time spent
+        building the plan's other messages does not push the segment late."""
+        delay = (due_ns - self.get_clock().now().nanoseconds) * 1e-9
         timer = threading.Timer(max(delay, 0.0), self._send_segment, args=(msg,))
         timer.daemon = True
         with self._cv:

@@ -45,7 +45,7 @@ from msg_adapters.trajectory import trajectory_from_msg
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 
-JOINT_SPEED, BODY_SPEED, TRANSFER = 2.0, 0.2, 0.2
+JOINT_SPEED, BODY_SPEED, TRANSFER = 2.0, 0.2, 0.5
 PARAMS = {"body_speed": BODY_SPEED, "joint_speed": JOINT_SPEED,
           "transfer_duration": TRANSFER, "diagnostics_period": 0.5}
 JOINTS = tuple(sorted(n for n in robot_joint_names(("limb1", "limb2", "limb3"))
@@ -59,23 +59,31 @@ CLIMB_GOAL = (0.15, 0.30)
 
 
 class Received:
-    """Every ~/joint_trajectory message with the client clock's time of receipt (ns)."""
+    """Every ~/joint_trajectory message with the client clock's time of receipt (ns), and
+    the time the planner published it (the DDS source timestamp, ns: the same system
+    clock, and free of the client's own callback delays)."""
 
     def __init__(self, client) -> None:
         self.client = client
         self.lock = threading.Lock()
         self.items: list[tuple[int, JointTrajectory]] = []
+        self.sent: list[int] = []
         client.node.create_subscription(JointTrajectory, f"{client.planner}/joint_trajectory",
                                         self._on, 100)
 
-    def _on(self, msg: JointTrajectory) -> None:
+    def _on(self, msg: JointTrajectory, info: dict) -> None:
         now = self.client.node.get_clock().now().nanoseconds
         with self.lock:
             self.items.append((now, msg))
+            self.sent.append(int(info["source_timestamp"]))
 
     def since(self, k: int) -> list[tuple[int, JointTrajectory]]:
         with self.lock:
             return list(self.items[k:])
+
+    def sent_since(self, k: int) -> list[int]:
+        with self.lock:
+            return list(self.sent[k:])
 
 
 @pytest.fixture(scope="module")
@@ -204,12 +212,13 @@ def test_every_segment_of_a_climb_passes_and_its_stamps_queue_up(pair):
     accepted(items)
     st = stamps_ns(resp.plan)
     assert before <= st[0] <= after and np.all(np.diff(st) > 0)
+    sent = pair.received.sent_since(k)
     ends = []
-    for (first, _last), (received, msg) in zip(cp.segments(), items):
+    for (first, _last), (_received, msg), published in zip(cp.segments(), items, sent):
         start = nanoseconds_from_time(msg.header.stamp)
         if ends:  # a controller replaces its trajectory with each message: a later segment
-            # arrives once the one before has ended, and before it is due
-            assert ends[-1] <= received <= start, (ends[-1], received, start)
+            # is sent once the one before has ended, and before it is due
+            assert ends[-1] <= published <= start, (ends[-1], published, start)
         ends.append(st[first] + nanoseconds_from_time(msg.points[-1].time_from_start))
         # the first starts on receipt; each next one at the absolute time of its first pose
         assert start == (0 if first == 0 else st[first])
