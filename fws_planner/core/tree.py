@@ -134,6 +134,7 @@ class ForceWorkspace:
     stats: TreeStats
     _derived: dict = field(default_factory=dict, repr=False)
     _derived_lock: Any = field(default_factory=threading.Lock, repr=False)
+    _derived_locks: dict = field(default_factory=dict, repr=False)  # one per name
 
     # ----------------------------------------------------------------- geometry
     @property
@@ -193,9 +194,12 @@ class ForceWorkspace:
     def derived(self, name: str, build: Callable[[ForceWorkspace], _T]) -> _T:
         """Data derived from this FW, built by ``build(self)`` on first use and kept with it.
 
-        Thread-safe: the value is built outside the lock and published once, so a reader
-        never sees a half-built value (two threads may both build it; the first one
-        published wins and both get it). The value is released with the FW.
+        Thread-safe and built once: the first caller of a ``name`` builds it under that
+        name's own lock while later callers wait for it (a fine grid costs tens of MB of
+        temporaries, which a burst of requests on a new FW would otherwise multiply), and
+        a reader never sees a half-built value. Other names are built meanwhile. A build
+        that raises leaves nothing stored: the next caller tries again. The value is
+        released with the FW.
 
         Parameters
         ----------
@@ -220,9 +224,15 @@ class ForceWorkspace:
             return self._derived[name]
         except KeyError:
             pass
-        value = build(self)
         with self._derived_lock:
-            return self._derived.setdefault(name, value)
+            lock = self._derived_locks.setdefault(name, threading.Lock())
+        with lock:
+            try:
+                return self._derived[name]
+            except KeyError:
+                value = build(self)
+                self._derived[name] = value
+                return value
 
     # ----------------------------------------------------------------- export
     def to_dict(self, space: str = "joint") -> dict[str, Any]:

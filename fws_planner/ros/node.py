@@ -71,6 +71,7 @@ from fws_planner.ros.inputs import (
     same_load,
     stance_key,
 )
+from fws_planner.ros.memory import limit_arenas
 from fws_planner.ros.reporting import Reporting
 from fws_planner.ros.runtime import (
     guard_lifecycle_services,
@@ -133,6 +134,7 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
         self._reset_state()
         self._closing = False
         self._waiting = 0  # requests waiting in wait_active / _current_q (under _cv)
+        self._released_at = -1  # the activity count at the last heap release (Reporting)
         self.counters = {"builds": 0, "cache_hits": 0, "cache_misses": 0, "stale_dropped": 0,
                          "plans_served": 0, "plans_refused": 0, "inputs_refused": 0,
                          "bugs": 0}
@@ -521,6 +523,7 @@ def make_node() -> PlannerNode:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the node until SIGINT or SIGTERM; the exit status (2: a parameter refused)."""
+    limit_arenas()  # before the executor's threads: a burst's freed memory is not kept
     code = spin_main(make_node, argv, threads=EXECUTOR_THREADS, name=NODE_NAME)
     return leave_promptly(code, what=NODE_NAME)  # a plan in a service thread is abandoned
 

@@ -15,6 +15,7 @@ from typing import Any
 from std_msgs.msg import Header
 
 from fws_planner.planning.stance import WORLD
+from fws_planner.ros.memory import release_free_memory
 from fws_planner.ros.runtime import guarded
 from fws_planner.ros.worker import disk_dict, stats_dict
 from msg_adapters.diagnostics import ERROR, OK, WARN, Diagnostic, diagnostics_to_msg
@@ -132,9 +133,15 @@ class Reporting:
 
     @guarded("diagnostics")
     def publish_diagnostics(self) -> None:
-        """Publish :meth:`diagnostics` on /diagnostics (the timer's callback)."""
+        """Publish :meth:`diagnostics` on /diagnostics (the timer's callback); then, if the
+        node did anything since the last tick, give its freed heap back to the system
+        (:func:`~fws_planner.ros.memory.release_free_memory`)."""
         self.publish(self.pub_diagnostics,
                      lambda: diagnostics_to_msg(self.diagnostics(), self._header()))
+        activity = sum(self.counts().values())
+        if activity != self._released_at:
+            self._released_at = activity
+            release_free_memory()
 
     def _header(self) -> Header:
         h = Header()

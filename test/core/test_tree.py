@@ -141,3 +141,40 @@ def test_bad_depth_and_test_are_refused():
         build_force_workspace(model, depth=-1)
     with pytest.raises(ParameterError, match="test"):
         build_force_workspace(model, depth=3, test="magic")
+
+
+def test_derived_data_is_built_once_under_concurrent_first_calls():
+    """A burst of first calls (the node's request threads on a new FW) builds a derived
+    value once: the others wait for it and get the same object; a build that raises
+    stores nothing, and the next call builds again."""
+    import threading
+    import time
+
+    fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table1")), depth=3)
+    builds: list[int] = []
+
+    def slow(_fw):
+        builds.append(1)
+        time.sleep(0.05)
+        return object()
+
+    got: list[object] = []
+    start = threading.Barrier(8)
+
+    def call():
+        start.wait()
+        got.append(fw.derived("slow", slow))
+
+    threads = [threading.Thread(target=call) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(builds) == 1 and len(got) == 8 and all(g is got[0] for g in got)
+
+    def broken(_fw):
+        raise RuntimeError("no")
+
+    with pytest.raises(RuntimeError):
+        fw.derived("late", broken)
+    assert fw.derived("late", lambda _fw: 7) == 7

@@ -77,7 +77,7 @@ def test_storm_of_1000_messages_leaves_a_node_that_plans_correctly(pair):
                       30), pair.logs_text()
 
     # warm-up: every FW the storm's valid stances need, every lazy buffer
-    _dt, warm = storm(c, pair.pubs, storm_items(rng, 200), 1.5)
+    _dt, warm = storm(c, pair.pubs, storm_items(rng, STORM), STORM_SECONDS)
     assert c.wait_for(lambda: warm.answered == len(warm.futures), 120), pair.logs_text()
     assert settle(c, reference_map), pair.logs_text()
     rss0 = rss_mb(pair.planner.pid)
