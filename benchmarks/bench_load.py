@@ -13,7 +13,7 @@ Run from the repository root:
    round trip median / p95 / max, calls per second, and, for scale, the same requests one
    at a time from one client.
 2. Storm: the planner with the mock climber (the harness's ``start_pair``), the storm of
-   test/ros/test_storm.py (a 200-message warm-up, then 1000 messages within 6 s); reported:
+   test/ros/test_storm.py (a warm-up storm of the same size, then 1000 messages within 6 s); reported:
    the node's resident memory before and after, and the time the storm took.
 
 It replaces the block between the ``bench:load`` markers of docs/reliability.md
@@ -92,7 +92,7 @@ def run_storm() -> dict:
         rng = random.Random(12345)
         reference = occupancy_from_msg(c.get_map().map)
         time.sleep(1.0)
-        h.storm(c, pubs, h.storm_items(rng, 200), 1.5)
+        h.storm(c, pubs, h.storm_items(rng, h.STORM), h.STORM_SECONDS)
         if not h.settle(c, reference):
             raise RuntimeError("no settle after the warm-up")
         rss0 = h.rss_mb(pair.planner.pid)
