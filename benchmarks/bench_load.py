@@ -13,8 +13,9 @@ Run from the repository root:
    round trip median / p95 / max, calls per second, and, for scale, the same requests one
    at a time from one client.
 2. Storm: the planner with the mock climber (the harness's ``start_pair``), the storm of
-   test/ros/test_storm.py (a warm-up storm of the same size, then 1000 messages within 6 s); reported:
-   the node's resident memory before and after, and the time the storm took.
+   test/ros/test_storm.py (a warm-up storm of the same size, then 1000 messages within
+   6 s); reported: the node's resident memory before and after, and the time the storm
+   took.
 
 It replaces the block between the ``bench:load`` markers of docs/reliability.md
 with the numbers, the machine and the date.
