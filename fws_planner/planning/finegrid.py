@@ -213,13 +213,6 @@ class FineGrid:
         order = np.argsort(np.linalg.norm(images - q, axis=-1), kind="stable")
         return nodes[order], images[order]
 
-    def path(self, pred: np.ndarray, s: int, t: int) -> list[int]:
-        """Nodes from s to t following a predecessor array (scipy csgraph's)."""
-        out = [int(t)]
-        while out[-1] != s:
-            out.append(int(pred[out[-1]]))
-        return out[::-1]
-
     def widest(self, s: int, t: int) -> float:
         """The largest bottleneck (smallest node d*, N) of a grid path from s to t, -inf if
         none: the bottleneck of their path in the maximum spanning tree of the edge
@@ -230,7 +223,7 @@ class FineGrid:
         _, pred = breadth_first_order(tree, int(s), directed=False, return_predecessors=True)
         if s != t and pred[t] < 0:
             return -np.inf
-        return float(np.min(self.d_star[self.path(pred, s, t)]))
+        return float(np.min(self.d_star[predecessor_path(pred, s, t)]))
 
     def _spanning_tree(self) -> scipy.sparse.csr_matrix:
         if self._tree is None:
@@ -287,10 +280,15 @@ def cheapest_route(mat: scipy.sparse.csr_matrix, starts: np.ndarray, w_start: np
     if total.size == 0 or not np.isfinite(total.min()):
         return None
     k = int(np.argmin(total))
-    out = [int(ends[k])]
-    while pred[out[-1]] != n:
+    return predecessor_path(pred, n, int(ends[k]))[1:], float(total[k])
+
+
+def predecessor_path(pred: np.ndarray, s: int, t: int) -> list[int]:
+    """Nodes from s to t following a predecessor array (scipy csgraph's), t reached."""
+    out = [int(t)]
+    while out[-1] != s:
         out.append(int(pred[out[-1]]))
-    return out[::-1], float(total[k])
+    return out[::-1]
 
 
 def fine_grid(fw: ForceWorkspace, level: int = GRID_LEVEL) -> FineGrid:

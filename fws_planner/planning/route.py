@@ -34,6 +34,7 @@ from fws_planner.planning.finegrid import (
     FineGrid,
     cheapest_route,
     fine_grid,
+    predecessor_path,
 )
 from fws_planner.planning.objective import Objective, segment_costs
 
@@ -161,7 +162,7 @@ def grid_route(fw: ForceWorkspace, start: np.ndarray, goal: np.ndarray, weight: 
                        return_predecessors=True)
     if s != t and pred[t] < 0:
         raise no_connection(fw)
-    nodes = grid.path(pred, s, t)
+    nodes = predecessor_path(pred, s, t)
     # grid points are wrapped into the box: the caller unwraps the route
     return GridRoute(np.vstack([start, grid.points[nodes], goal]), floor, widest, len(nodes))
 
