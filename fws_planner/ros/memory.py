@@ -5,9 +5,11 @@ allocating numpy temporaries; glibc gives every thread its own arena and keeps w
 freed in it, so the node's resident size stays near its busiest moment instead of what it
 holds. Measured (storms of 1000 messages repeated, one core kept busy by another
 process, docs/reliability.md): the resident size levels off near 315 MB with glibc's
-defaults, and near 210 MB with two arenas and :func:`release_free_memory` after activity,
-with no cost to plan or build times (a fixed mmap threshold, the other remedy, makes
-plans about twice as slow). Elsewhere than glibc both calls do nothing.
+defaults, and near 210 MB with two arenas and :func:`release_free_memory` after activity.
+Their cost is within this shared machine's noise: ``benchmarks/bench_node.py`` run
+alternately with and without them gave ~/plan round trips of 38-53 ms and 34-51 ms
+(median of 60 calls, four runs each); a fixed mmap threshold, the other remedy, makes
+plans about twice as slow. Elsewhere than glibc both calls do nothing.
 
 Example
 -------
