@@ -74,7 +74,8 @@ def _tree_row(model, table: str, depth: int, test: str, cfg: BenchConfig,
                     fw.stats.d_star_evaluations, fw.n_leaves, acc.misclassified_area,
                     acc.unresolved_area, acc.false_feasible_cells, acc.uniform_mixed_area,
                     coverage=acc.coverage, coverage_bound=acc.coverage_bound,
-                    decidable_mixed_area=acc.decidable_mixed_area)
+                    decidable_mixed_area=acc.decidable_mixed_area,
+                    coverage_bound_points=acc.coverage_bound_points)
 
 
 def _lp_labels(model, points: np.ndarray) -> tuple[np.ndarray, int]:

@@ -130,6 +130,12 @@ class Accuracy:
     coverage_bound : float or None
         Tree only: the coverage a perfect test would reach on the same leaves (mixed
         leaves feasible at every point of a dense per-leaf check counted as feasible).
+    coverage_bound_points : float or None
+        Tree only: the same bound when a mixed leaf counts as feasible as soon as its
+        reference points are (:data:`REFERENCE_FACTOR`^n per finest leaf). Looser than
+        ``coverage_bound``: it also counts leaves with an infeasible corner between the
+        reference points, which no sound test may label feasible; kept to compare with
+        bounds measured that way.
     decidable_mixed_area : float or None
         Tree only: area (rad^2) of mixed leaves that one label fits at every point of a
         dense per-leaf check (:data:`DENSE_CHECK` points per axis, faces and corners
@@ -144,6 +150,7 @@ class Accuracy:
     coverage: float | None = None
     coverage_bound: float | None = None
     decidable_mixed_area: float | None = None
+    coverage_bound_points: float | None = None
 
 
 #: Points per axis of the dense per-leaf check of mixed leaves (faces and corners included).
@@ -197,9 +204,14 @@ def tree_accuracy(fw: ForceWorkspace, ref: Reference) -> Accuracy:
     in_f = np.zeros(fw.n_leaves, dtype=bool)
     in_f[mixed[all_f]] = True
     more = int((ref.feasible & in_f[leaf]).sum())
+    n_feas = np.bincount(leaf, weights=ref.feasible, minlength=fw.n_leaves)
+    n_all = np.bincount(leaf, minlength=fw.n_leaves)
+    by_points = mixed[n_feas[mixed] == n_all[mixed]]
+    more_points = int(n_feas[by_points].sum())
     return replace(acc, coverage=proven / total if total else None,
                    coverage_bound=(proven + more) / total if total else None,
-                   decidable_mixed_area=float(vol[all_f | all_i].sum()))
+                   decidable_mixed_area=float(vol[all_f | all_i].sum()),
+                   coverage_bound_points=(proven + more_points) / total if total else None)
 
 
 def grid_accuracy(model: PlanarClimber, per_axis: int, feasible: np.ndarray,

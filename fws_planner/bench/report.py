@@ -20,7 +20,8 @@ def _build_section(rep: BenchReport) -> list[str]:
         rows.append([r.table, r.depth, r.method, r.seconds, r.cpu_seconds, r.repeats, ratio,
                      cpu_ratio, r.d_star_evaluations, r.cells, r.misclassified_area,
                      r.unresolved_area, r.uniform_mixed_area, r.decidable_mixed_area,
-                     r.coverage, r.coverage_bound, r.false_feasible_cells,
+                     r.coverage, r.coverage_bound, r.coverage_bound_points,
+                     r.false_feasible_cells,
                      r.extrapolated_from, r.label_disagreements])
     return [
         "\n1. FW build: wall time (median of repeats); accuracy against a reference grid "
@@ -30,13 +31,16 @@ def _build_section(rep: BenchReport) -> list[str]:
             ["table", "depth", "method", "wall s", "cpu s", "reps", "x default (wall)",
              "x default (cpu)", "d* evals", "cells", "misclassified", "unresolved",
              "decidable mixed", "decidable (dense)", "coverage", "coverage bound",
+             "bound (ref points)",
              "false-feasible cells", "extrapolated from N points", "LP/vec disagree"], rows),
         "   grid_lp: one scipy HiGHS LP per reachable grid point (reach and joint "
         "ranges checked per point first); grid cells are labelled by their centre.\n"
         "   decidable mixed: area of mixed leaves whose reference points all agree; "
         "(dense): whose 17x17 points (faces, corners) all agree: what a sound test could "
         "still decide.\n   coverage: share of the true feasible area in feasible leaves; "
-        "bound: what a perfect test would reach on the same leaves.",
+        "bound: what a perfect test would reach on the same leaves (dense check); (ref "
+        "points): judged by the reference points only, which also counts leaves with an "
+        "infeasible corner between them.",
     ]
 
 

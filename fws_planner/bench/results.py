@@ -65,6 +65,9 @@ class BuildRow:
     decidable_mixed_area : float or None
         Tree methods: area (rad^2) of mixed leaves that one label fits at every point of
         a dense per-leaf check (17 x 17, faces and corners included).
+    coverage_bound_points : float or None
+        Tree methods: the bound with mixed leaves judged by their reference points only
+        (looser: it counts leaves with an infeasible corner between those points).
     """
 
     table: str
@@ -84,6 +87,7 @@ class BuildRow:
     coverage: float | None = None
     coverage_bound: float | None = None
     decidable_mixed_area: float | None = None
+    coverage_bound_points: float | None = None
 
 
 @dataclass(frozen=True)

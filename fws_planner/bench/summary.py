@@ -107,6 +107,7 @@ def _label_summary(cfg: BenchConfig, build: Sequence[BuildRow]) -> dict[str, Any
     return {
         "coverage_by_depth": _per_depth(cfg, build, "coverage", min),
         "coverage_bound_by_depth": _per_depth(cfg, build, "coverage_bound", min),
+        "coverage_bound_points_by_depth": _per_depth(cfg, build, "coverage_bound_points", min),
         "decidable_mixed_area_by_depth": _per_depth(cfg, build, "decidable_mixed_area", max),
         "uniform_mixed_area_by_depth": _per_depth(cfg, build, "uniform_mixed_area", max),
         "build_seconds_by_depth": _per_depth(cfg, build, "seconds", max),
@@ -210,9 +211,12 @@ def label_targets(summary: dict[str, Any], build: Sequence[BuildRow]) -> list[Ta
         cov = summary["coverage_by_depth"].get(d)
         if cov is not None:
             bound = summary["coverage_bound_by_depth"].get(d)
+            loose = summary.get("coverage_bound_points_by_depth", {}).get(d)
+            loose_text = "" if loose is None else \
+                f"; judged by reference points only: {loose:.3f}"
             out.append(Target(f"coverage_depth_{d}", f">= {want:.2f} (worst table)",
-                              f"{cov:.3f} (a perfect test on these leaves: {bound:.3f})",
-                              cov >= want))
+                              f"{cov:.3f} (a perfect test on these leaves: {bound:.3f}"
+                              f"{loose_text})", cov >= want))
     rows = {r.table: r for r in build if r.method == "default" and r.depth == 7}
     known = [t for t in rows if t in ENGINE3_DECIDABLE_DEPTH7]
     if known:

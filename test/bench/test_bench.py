@@ -25,6 +25,7 @@ SUMMARY_KEYS = {"depth", "speedup_vs_grid_lp", "speedup_vs_paper", "false_feasib
                 "fw_success_rate", "ompl_success_rate", "fw_mb",
                 # issue 12
                 "coverage_by_depth", "coverage_bound_by_depth", "decidable_mixed_area_by_depth",
+                "coverage_bound_points_by_depth",
                 "uniform_mixed_area_by_depth", "build_seconds_by_depth", "fw_certified_rate",
                 "margin_cost_ratio_max", "margin_cost_ratio_median", "ab_margin_cost_ratio",
                 "bottleneck_vs_ompl", "bottleneck_vs_maximin_min", "bracket_ratio_by_depth",
@@ -58,6 +59,8 @@ def test_tiny_run_json_structure(tiny_report):
     assert len(doc["planning"]["pairs"]) == 4 * 2  # three FW weights and OMPL per pair
     default = next(r for r in doc["build"] if r["method"] == "default")
     assert 0 <= default["coverage"] <= default["coverage_bound"] <= 1  # depth 3: coarse
+    # the dense per-leaf check contains a finest leaf's reference points: a tighter bound
+    assert default["coverage_bound"] <= default["coverage_bound_points"] <= 1
     assert 0 <= default["decidable_mixed_area"] <= default["unresolved_area"] + 1e-9
     assert s["brackets_hold_truth"] is True
     assert {b["table"] for b in doc["brackets"]} == {"table1"}
