@@ -72,10 +72,10 @@ class Interval:
     def __mul__(self, other: Num) -> Interval:
         if not isinstance(other, Interval):
             k = np.asarray(other, dtype=float)
-            a, b = _times(self.lo, k), _times(self.hi, k)
+            a, b = _times(((self.lo, k), (self.hi, k)))
             return Interval(np.minimum(a, b), np.maximum(a, b))
-        p = (_times(self.lo, other.lo), _times(self.lo, other.hi),
-             _times(self.hi, other.lo), _times(self.hi, other.hi))
+        p = _times(((self.lo, other.lo), (self.lo, other.hi),
+                    (self.hi, other.lo), (self.hi, other.hi)))
         return Interval(
             np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])),
             np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])),
@@ -108,14 +108,17 @@ class Interval:
         return Interval(np.maximum(self.lo, floor), np.maximum(self.hi, floor))
 
 
-def _times(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a * b with 0 * inf = 0 (an exact zero factor, e.g. a constant's derivative)."""
+def _times(pairs: tuple[tuple[np.ndarray, np.ndarray], ...]) -> list[np.ndarray]:
+    """The products a * b of the ``pairs``, with 0 * inf = 0 (an exact zero factor, e.g. a
+    constant's derivative). One NaN check for all of them (their sum is NaN wherever one
+    is): this runs thousands of times per build, on small arrays."""
     with np.errstate(invalid="ignore"):
-        p = a * b
-    nan = np.isnan(p)
-    if nan.any():
-        p = np.where(nan & ((a == 0.0) | (b == 0.0)), 0.0, p)
-    return p
+        out = [a * b for a, b in pairs]
+        total = out[0] + out[1] if len(out) == 2 else sum(out[1:], out[0])
+    if np.isnan(total).any():
+        out = [np.where(np.isnan(p) & ((a == 0.0) | (b == 0.0)), 0.0, p)
+               for p, (a, b) in zip(out, pairs)]
+    return out
 
 
 def _as_interval(x: Num) -> Interval:

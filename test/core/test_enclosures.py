@@ -30,6 +30,26 @@ def test_elementary_functions_enclose_samples(a, width, u):
     assert y.lo[0] - 1e-9 <= v <= y.hi[0] + 1e-9
 
 
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(finite, st.floats(0.0, 5.0), st.floats(0.0, 1.0)), min_size=2,
+                max_size=2), st.sampled_from([None, "lo", "hi", "both"]), st.floats(-3, 3))
+def test_products_enclose_samples_with_infinite_and_zero_bounds(parts, unbounded, k):
+    """Interval x interval and interval x number, a batch of several elements where some
+    bounds are infinite (one NaN check serves the batch: it must not spoil the others)."""
+    (a, wa, ua), (b, wb, ub) = parts
+    x = iv.Interval(np.array([a, 0.0, a]), np.array([a + wa, 0.0, a + wa]))
+    lo_y = np.array([b, -np.inf if unbounded in ("lo", "both") else b, b])
+    hi_y = np.array([b + wb, np.inf if unbounded in ("hi", "both") else b + wb, b + wb])
+    y = iv.Interval(lo_y, hi_y)
+    p, pk = x * y, x * k
+    s, t = a + ua * wa, b + ub * wb
+    for i in (0, 2):
+        assert p.lo[i] - 1e-9 <= s * t <= p.hi[i] + 1e-9
+        assert pk.lo[i] - 1e-9 <= s * k <= pk.hi[i] + 1e-9
+    assert p.lo[1] == 0.0 == p.hi[1]  # an exact zero times anything, inf included, is 0
+    assert not np.isnan(p.lo).any() and not np.isnan(p.hi).any()
+
+
 @settings(max_examples=200, deadline=None)
 @given(finite, finite, st.floats(0.01, 2.0), st.floats(0.01, 2.0), st.floats(0, 1),
        st.floats(0, 1))
