@@ -15,7 +15,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 os.environ["MPLBACKEND"] = "Agg"
 os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(ROOT / "config" / "fastdds_loopback.xml")
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+# not ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST: rmw_fastrtps would replace the profile's
+# transports (sockets on 0.0.0.0 and every interface, shared memory besides)
+os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
 if "FWS_TEST_DOMAIN_ID" not in os.environ:
     # 1..100 keeps clear of 0 (the default a user's robot network is likely on)
     os.environ["FWS_TEST_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 100))

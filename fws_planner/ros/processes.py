@@ -36,9 +36,12 @@ def private_domain() -> int:
     """A random ROS_DOMAIN_ID in 101..200 for a run of its own (tests use 1..100).
 
     This process's own participants (a client) use the loopback profile too, unless
-    FASTRTPS_DEFAULT_PROFILES_FILE is already set.
+    FASTRTPS_DEFAULT_PROFILES_FILE is already set (and, with that profile, without
+    ROS_AUTOMATIC_DISCOVERY_RANGE, which would override it: see :func:`ros_env`).
     """
     os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", loopback_profile())
+    if os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] == loopback_profile():
+        os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)  # see ros_env
     return random.SystemRandom().randint(101, 200)
 
 
@@ -55,7 +58,10 @@ def ros_env(domain_id: int | None = None, base: Mapping[str, str] | None = None,
     """
     env = dict(os.environ if base is None else base)
     env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", loopback_profile())
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if env["FASTRTPS_DEFAULT_PROFILES_FILE"] == loopback_profile():
+        # rmw_fastrtps replaces the profile's transports when this says LOCALHOST: it then
+        # binds sockets to 0.0.0.0 and the other interfaces, and adds shared memory
+        env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(int(domain_id))
     env.setdefault("PYTHONUNBUFFERED", "1")

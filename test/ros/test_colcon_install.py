@@ -96,7 +96,7 @@ def setup_env(install: Path) -> dict[str, str]:
     env = dict(kv.split("=", 1) for kv in out.decode().split("\0") if "=" in kv)
     env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(install / PKG / "share" / PKG / "config"
                                                 / "fastdds_loopback.xml")
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)  # it would override the profile
     env["PYTHONUNBUFFERED"] = "1"
     return env
 

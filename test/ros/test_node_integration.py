@@ -13,9 +13,11 @@ parameters, the right limb's pose, the shipped configuration) are test_node_inpr
 from __future__ import annotations
 
 import itertools
+import os
 import signal
 
 import numpy as np
+import psutil
 import pytest
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -194,6 +196,19 @@ def test_mock_reaches_the_goal(pair):
     q, model = current_q(pair)
     assert np.max(np.abs(wrapped_difference(q, cp.points[-1].q))) < 1e-3
     assert model.body_position(q) == pytest.approx(START_BODY, abs=1e-3)
+
+
+def test_every_dds_socket_is_on_loopback(pair):
+    """After plans and a trajectory have gone over DDS: every UDP socket of the planner, the
+    mock and this test's client is bound to 127.0.0.1, and none of them maps a Fast DDS
+    shared-memory segment (the profile's only transport is UDP on loopback)."""
+    for pid in sorted(pair.pids | {os.getpid()}):
+        proc = psutil.Process(pid)
+        socks = proc.net_connections(kind="udp")
+        assert socks, f"process {pid} has no UDP socket: is DDS running in it?"
+        assert {s.laddr.ip for s in socks} == {"127.0.0.1"}, (pid, socks)
+        shm = [m.path for m in proc.memory_maps() if "/dev/shm/fastrtps" in m.path]
+        assert not shm, (pid, shm)
 
 
 def test_plan_between_chart_frames(pair):
