@@ -23,9 +23,12 @@ from fws_planner.bench.results import (
 COVERAGE_TARGETS = {6: 0.75, 7: 0.90, 8: 0.94}
 #: Engine 3 (commit 2b5f4d3, before issue 12) at depth 7: mixed area a sound test could
 #: decide (rad^2, dense per-leaf check) per table, and the default build's CPU time at
-#: depth 8 (s, median of 7 on this 2-core machine, measured beside engine 4's).
+#: depth 8 (s; benchmarks/bench_engine3.py on the 2-core AMD EPYC, 2026-12-18: medians of
+#: 7 rounds alternating with engine 4, which took 0.85-1.05 times as long there). A shared
+#: machine's speed drifts by a quarter through a day: the side-by-side script measures,
+#: this comparison estimates.
 ENGINE3_DECIDABLE_DEPTH7 = {"table1": 1.446, "table2": 1.465, "table3": 1.079}
-ENGINE3_BUILD_CPU_DEPTH8 = {"table1": 0.139, "table2": 0.127, "table3": 0.125}
+ENGINE3_BUILD_CPU_DEPTH8 = {"table1": 0.226, "table2": 0.211, "table3": 0.200}
 
 
 def _build_ratios(cfg: BenchConfig, build: Sequence[BuildRow], depth: int
@@ -231,8 +234,9 @@ def label_targets(summary: dict[str, Any], build: Sequence[BuildRow]) -> list[Ta
     if known:
         worst = max(rows8[t].cpu_seconds / ENGINE3_BUILD_CPU_DEPTH8[t] for t in known)
         out.append(Target("build_time_depth_8", "<= 1.5x engine 3's (cpu, recorded)",
-                          f"{worst:.2f}x (worst table; recorded on this machine, an estimate "
-                          "under other load)", worst <= 1.5))
+                          f"{worst:.2f}x (worst table, against times recorded once: an "
+                          "estimate; benchmarks/bench_engine3.py measures side by side)",
+                          worst <= 1.5))
     return out
 
 
