@@ -157,14 +157,24 @@ class Accuracy:
 DENSE_CHECK = 17
 
 
-def _accuracy(cell_of_point: np.ndarray, label_of_cell: np.ndarray, ref: Reference) -> Accuracy:
+def _mixed_counts(cell_of_point: np.ndarray, label_of_cell: np.ndarray,
+                  ref: Reference) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell: its feasible reference points and all its reference points, counted in
+    mixed cells only (zeros elsewhere)."""
+    mixed = label_of_cell[cell_of_point] == MIXED
+    n_cells = label_of_cell.shape[0]
+    n_feas = np.bincount(cell_of_point[mixed], weights=ref.feasible[mixed], minlength=n_cells)
+    return n_feas, np.bincount(cell_of_point[mixed], minlength=n_cells)
+
+
+def _accuracy(cell_of_point: np.ndarray, label_of_cell: np.ndarray, ref: Reference,
+              counts: tuple[np.ndarray, np.ndarray] | None = None) -> Accuracy:
     lab = label_of_cell[cell_of_point]
     wrong = ((lab == FEASIBLE) & ~ref.feasible) | ((lab == INFEASIBLE) & ref.feasible)
     false_feas = np.unique(cell_of_point[(lab == FEASIBLE) & ~ref.feasible]).size
     mixed = lab == MIXED
-    n_cells = label_of_cell.shape[0]
-    n_feas = np.bincount(cell_of_point[mixed], weights=ref.feasible[mixed], minlength=n_cells)
-    n_all = np.bincount(cell_of_point[mixed], minlength=n_cells)
+    n_feas, n_all = counts if counts is not None else _mixed_counts(cell_of_point,
+                                                                     label_of_cell, ref)
     uniform = (n_all > 0) & ((n_feas == 0) | (n_feas == n_all))
     return Accuracy(float(wrong.sum()) * ref.point_area,
                     float(mixed.sum()) * ref.point_area, int(false_feas),
@@ -195,7 +205,8 @@ def tree_accuracy(fw: ForceWorkspace, ref: Reference) -> Accuracy:
     feasible area and the mixed area a sound test could still decide."""
     leaf = np.concatenate([fw.locate(ref.points[s:s + CHUNK])
                            for s in range(0, ref.points.shape[0], CHUNK)])
-    acc = _accuracy(leaf, fw.label, ref)
+    n_feas, n_all = _mixed_counts(leaf, fw.label, ref)
+    acc = _accuracy(leaf, fw.label, ref, (n_feas, n_all))
     total = int(ref.feasible.sum())
     proven = int((ref.feasible & (fw.label[leaf] == FEASIBLE)).sum())
     mixed = np.nonzero(fw.label == MIXED)[0]
@@ -204,8 +215,6 @@ def tree_accuracy(fw: ForceWorkspace, ref: Reference) -> Accuracy:
     in_f = np.zeros(fw.n_leaves, dtype=bool)
     in_f[mixed[all_f]] = True
     more = int((ref.feasible & in_f[leaf]).sum())
-    n_feas = np.bincount(leaf, weights=ref.feasible, minlength=fw.n_leaves)
-    n_all = np.bincount(leaf, minlength=fw.n_leaves)
     by_points = mixed[n_feas[mixed] == n_all[mixed]]
     more_points = int(n_feas[by_points].sum())
     return replace(acc, coverage=proven / total if total else None,

@@ -18,7 +18,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping, MutableMapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,16 +32,24 @@ def loopback_profile() -> str:
     return str(config_dir() / "fastdds_loopback.xml")
 
 
+def use_loopback_profile(env: MutableMapping[str, str]) -> None:
+    """Point ``env`` at the loopback profile unless it names a profile already; with the
+    loopback profile, drop ROS_AUTOMATIC_DISCOVERY_RANGE: rmw_fastrtps replaces the
+    profile's transports when it says LOCALHOST, binding sockets to 0.0.0.0 and the other
+    interfaces and adding shared memory."""
+    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", loopback_profile())
+    if env["FASTRTPS_DEFAULT_PROFILES_FILE"] == loopback_profile():
+        env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
+
+
 def private_domain() -> int:
     """A random ROS_DOMAIN_ID in 101..200 for a run of its own (tests use 1..100).
 
     This process's own participants (a client) use the loopback profile too, unless
     FASTRTPS_DEFAULT_PROFILES_FILE is already set (and, with that profile, without
-    ROS_AUTOMATIC_DISCOVERY_RANGE, which would override it: see :func:`ros_env`).
+    ROS_AUTOMATIC_DISCOVERY_RANGE, which would override it: see :func:`use_loopback_profile`).
     """
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", loopback_profile())
-    if os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] == loopback_profile():
-        os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)  # see ros_env
+    use_loopback_profile(os.environ)
     return random.SystemRandom().randint(101, 200)
 
 
@@ -57,11 +65,7 @@ def ros_env(domain_id: int | None = None, base: Mapping[str, str] | None = None,
         The environment to start from (``os.environ`` if None).
     """
     env = dict(os.environ if base is None else base)
-    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", loopback_profile())
-    if env["FASTRTPS_DEFAULT_PROFILES_FILE"] == loopback_profile():
-        # rmw_fastrtps replaces the profile's transports when this says LOCALHOST: it then
-        # binds sockets to 0.0.0.0 and the other interfaces, and adds shared memory
-        env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
+    use_loopback_profile(env)
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(int(domain_id))
     env.setdefault("PYTHONUNBUFFERED", "1")
