@@ -32,6 +32,7 @@ setup(
         "numpy>=1.26",
         "scipy>=1.11",
         "networkx>=3.0",
+        "shapely>=2.1",
         "PyYAML>=6.0",
         "tqdm>=4.60",
         "matplotlib>=3.7",

@@ -7,10 +7,13 @@ All tests take boxes as arrays ``lo, hi`` of shape (M, n) (rad) and return int8 
   over the box (for the climber: centre value +- a w1 + b w2, intersected with a
   mean-value bound).
 * :func:`joint_test` - the model's interval bounds of the joint angles.
+* :func:`geometry_test` - the model's geometric test (solid walls, obstacles, its own
+  limbs; :mod:`fws_planner.core.chain_geometry` for the climber): enclosures of the joint
+  positions over the box prove it clear or colliding.
 * :func:`force_test` (the default) - rigorous bounds on every row G lam <= R. A label it
   gives holds for every configuration of the box; where it cannot prove one it answers
   mixed, and the tree subdivides.
-* :func:`classify` - the three in turn, as the tree applies them to a level.
+* :func:`classify` - the four in turn, as the tree applies them to a level.
 * :func:`refine` - decides a finest leaf that :func:`classify` leaves mixed by bounding
   its sub-boxes (vectorised over all such leaves); :func:`refine_reference` is the same in
   plain Python, one box at a time, for the tests.
@@ -64,7 +67,7 @@ import scipy.optimize
 
 from fws_planner.core import margin, rowbounds
 from fws_planner.core.interval import Interval
-from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
+from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED, geometry_ok
 from fws_planner.core.rowbounds import label as _label
 from fws_planner.core.rowbounds import stencil, sub_boxes
 
@@ -73,9 +76,20 @@ if TYPE_CHECKING:
 
 FORCE_TESTS = ("default", "paper")
 
-__all__ = ["FORCE_TESTS", "classify", "force_test", "force_test_paper", "joint_test",
-           "kinematic_test", "refine", "refine_reference", "stencil", "stencil_feasible",
-           "sub_boxes"]
+__all__ = [
+    "FORCE_TESTS",
+    "classify",
+    "force_test",
+    "force_test_paper",
+    "geometry_test",
+    "joint_test",
+    "kinematic_test",
+    "refine",
+    "refine_reference",
+    "stencil",
+    "stencil_feasible",
+    "sub_boxes",
+]
 
 
 def kinematic_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -87,6 +101,15 @@ def kinematic_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndar
 def joint_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Labels from the model's joint-range bounds over each box."""
     return model.joint_box(lo, hi)
+
+
+def geometry_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Labels from the model's geometric test over each box (walls, obstacles, its own
+    limbs); FEASIBLE for a model without geometry."""
+    test = getattr(model, "geometry_box", None)
+    if test is None:
+        return np.full(lo.shape[0], FEASIBLE, dtype=np.int8)
+    return test(lo, hi)
 
 
 def force_test(model: RobotModel, lo: np.ndarray, hi: np.ndarray, split: int = 1) -> np.ndarray:
@@ -147,15 +170,25 @@ def _tighter(model: RobotModel, lo: np.ndarray, hi: np.ndarray, G: Interval,
 
 
 def classify(model: RobotModel, lo: np.ndarray, hi: np.ndarray, test: str = "default",
-             split: int = 1) -> tuple[np.ndarray, int]:
-    """Labels of boxes (M, n) (rad) by every test in turn: kinematic, joint ranges, force.
+             split: int = 1, geometry: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """Labels of boxes (M, n) (rad) by every test in turn: kinematic, joint ranges, geometry,
+    force.
 
     A box is feasible when every test proves it feasible, infeasible when one test proves
-    it infeasible. A box that reaches only partly (kinematic test mixed) is infeasible
+    it infeasible. The geometric test also runs on boxes that reach only partly, and so
+    can prove them infeasible (its enclosures hold at every reachable configuration of a
+    box). A box that reaches only partly (kinematic test mixed) is also infeasible
     when the plain interval enclosures of its rows prove every reachable configuration
     infeasible: those enclosures hold at every reachable configuration of the box (every
     operation is an inclusion; arccos and sqrt clip what only unreachable ones produce),
     and an unreachable configuration is infeasible anyway.
+
+    Parameters
+    ----------
+    geometry : numpy.ndarray, optional
+        int8 (M,), read and written in place: on entry FEASIBLE marks boxes known to be
+        geometrically clear (a box that contains them was proven clear), whose geometric
+        test is skipped; on return every box the geometric test looked at holds its label.
 
     Returns
     -------
@@ -168,6 +201,19 @@ def classify(model: RobotModel, lo: np.ndarray, hi: np.ndarray, test: str = "def
     joint = np.full(lo.shape[0], FEASIBLE, dtype=np.int8)
     if kin_ok.any():
         joint[kin_ok] = joint_test(model, lo[kin_ok], hi[kin_ok])
+    # geometry after reach, before force; on partly reachable boxes too (its enclosures
+    # hold at every reachable configuration of a box, like the rows')
+    look = (lab != INFEASIBLE) & (joint != INFEASIBLE)
+    if geometry is not None:
+        look &= geometry != FEASIBLE
+    if look.any():
+        geom = geometry_test(model, lo[look], hi[look])
+        if geometry is not None:
+            geometry[look] = geom
+        joint[look] = np.where(geom == INFEASIBLE, INFEASIBLE,
+                               np.where((geom == MIXED) | (joint[look] == MIXED), MIXED,
+                                        FEASIBLE))
+        lab[look & (joint == INFEASIBLE)] = INFEASIBLE
     lab = np.where(kin_ok & (joint == INFEASIBLE), INFEASIBLE, lab).astype(np.int8)
     todo = kin_ok & (joint != INFEASIBLE)
     evaluations = 0
@@ -181,7 +227,7 @@ def classify(model: RobotModel, lo: np.ndarray, hi: np.ndarray, test: str = "def
             force == INFEASIBLE, INFEASIBLE,
             np.where((force == FEASIBLE) & (joint[todo] == FEASIBLE), FEASIBLE, MIXED),
         )
-    part = (lab == MIXED) & ~todo
+    part = (lab == MIXED) & ~todo & (joint != INFEASIBLE)
     if test == "default" and part.any():
         idx = np.nonzero(part)[0]
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -192,16 +238,24 @@ def classify(model: RobotModel, lo: np.ndarray, hi: np.ndarray, test: str = "def
     return lab, evaluations
 
 
-def stencil_feasible(model: RobotModel, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Pointwise feasibility (reach, joint ranges, d* > 0) at the 3^n stencil points of each
-    box (:func:`~fws_planner.core.rowbounds.stencil`): (M, 3^n) bool."""
+def stencil_feasible(model: RobotModel, lo: np.ndarray, hi: np.ndarray,
+                     clear: np.ndarray | None = None) -> np.ndarray:
+    """Pointwise feasibility (reach, joint ranges, geometry, d* > 0) at the 3^n stencil points
+    of each box (:func:`~fws_planner.core.rowbounds.stencil`): (M, 3^n) bool. Boxes marked
+    in ``clear`` (M,) are known geometrically clear: their points skip the geometric test."""
     pts = stencil(lo, hi)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return margin.feasible(model, pts)
+        if clear is None or not clear.any():
+            return margin.feasible(model, pts)
+        out = margin.feasible(model, pts, geometry=False)
+        rest = np.nonzero(~clear)[0]
+        if rest.size:
+            out[rest] &= geometry_ok(model, pts[rest])
+        return out
 
 
-def refine(model: RobotModel, lo: np.ndarray, hi: np.ndarray,
-           levels: int) -> tuple[np.ndarray, int]:
+def refine(model: RobotModel, lo: np.ndarray, hi: np.ndarray, levels: int,
+           geometry: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Decide mixed boxes (M, n) (rad) by bounding sub-boxes, all boxes at once.
 
     Each level halves every pending sub-box on every axis and labels the halves with
@@ -211,6 +265,8 @@ def refine(model: RobotModel, lo: np.ndarray, hi: np.ndarray,
     feasible and an infeasible configuration among the stencil points of its sub-boxes,
     or proven sub-boxes of both labels. Sub-boxes still mixed after ``levels`` levels
     leave their box mixed. The sub-boxes are only bounds: the tree keeps its leaves.
+    ``geometry`` (int8 (M,), optional): FEASIBLE where a box is known geometrically clear,
+    so that neither its sub-boxes nor their stencil points are tested again.
 
     Returns
     -------
@@ -224,26 +280,28 @@ def refine(model: RobotModel, lo: np.ndarray, hi: np.ndarray,
     proven[:] = MIXED
     owner = np.arange(M)
     s_lo, s_hi = lo, hi
+    geom = np.full(M, MIXED, dtype=np.int8) if geometry is None else geometry.copy()
     evaluations = 0
     for level in range(levels + 1):
         if level:
             s_lo, s_hi = sub_boxes(s_lo, s_hi, 2)
             owner = np.repeat(owner, 1 << n)
-        ok = stencil_feasible(model, s_lo, s_hi)
+            geom = np.repeat(geom, 1 << n)    # a part of a clear box is clear
+        ok = stencil_feasible(model, s_lo, s_hi, clear=geom == FEASIBLE)
         np.logical_or.at(has_f, owner, ok.any(axis=1))
         np.logical_or.at(has_i, owner, ~ok.all(axis=1))
         live = ~(has_f & has_i)[owner]
-        owner, s_lo, s_hi = owner[live], s_lo[live], s_hi[live]
+        owner, s_lo, s_hi, geom = owner[live], s_lo[live], s_hi[live], geom[live]
         if level == 0:
             continue
-        lab, ev = classify(model, s_lo, s_hi)
+        lab, ev = classify(model, s_lo, s_hi, geometry=geom)
         evaluations += ev
         for code, seen in ((FEASIBLE, has_f), (INFEASIBLE, has_i)):
             hit = owner[lab == code]
             seen[hit] = True
             proven[hit] = code
         live = (lab == MIXED) & ~(has_f & has_i)[owner]
-        owner, s_lo, s_hi = owner[live], s_lo[live], s_hi[live]
+        owner, s_lo, s_hi, geom = owner[live], s_lo[live], s_hi[live], geom[live]
         if owner.size == 0:
             break
     pending = np.zeros(M, dtype=bool)

@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fws_planner.core import dual, statics
+from fws_planner.core import chain_geometry, dual, statics
 from fws_planner.core import interval as iv
 from fws_planner.core import kinematics as kin
 from fws_planner.core.angles import wrap_angle
 from fws_planner.core.params import ClimberParams
-from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
+from fws_planner.core.robot import BIND_NONE, FEASIBLE, INFEASIBLE, MIXED
 from fws_planner.exceptions import ParameterError
 
 
@@ -186,6 +186,33 @@ class PlanarClimber:
                     np.where((label == MIXED) | (lab == MIXED), MIXED, FEASIBLE),
                 ).astype(np.int8)
         return label
+
+    # ----------------------------------------------------------------- geometry
+    @property
+    def obstacle_names(self) -> tuple[str, ...]:
+        """Names of the obstacles of this stance's world, by index k."""
+        return tuple(o.name for o in self.params.obstacles)
+
+    def geometry_binding(self, q: np.ndarray) -> np.ndarray:
+        """Geometric limit violated at q (..., 2) (rad) (:func:`chain_geometry.binding`):
+        BIND_NONE where the chain is clear of the walls, the obstacles and (with
+        ``limbs_share_plane``) itself."""
+        q = np.asarray(q, dtype=float)
+        if not self.params.has_geometry:
+            return np.full(q.shape[:-1], BIND_NONE, dtype=np.int16)
+        J1, X2, J3 = (np.stack(v, axis=-1) for v in self.points(q))
+        return chain_geometry.binding(J1, X2, J3, self.params)
+
+    def geometry_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Geometric cell test over boxes (M, 2) (rad): interval enclosures of J1, X2 and J3
+        (those of the force rows) into :func:`chain_geometry.box_label`."""
+        if not self.params.has_geometry:
+            return np.full(lo.shape[0], FEASIBLE, dtype=np.int8)
+        box = (iv.Interval(lo[:, 0], hi[:, 0]), iv.Interval(lo[:, 1], hi[:, 1]))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            J1, X2, J3 = (tuple(c if isinstance(c, iv.Interval) else iv.Interval.point(c)
+                                for c in v) for v in self.points(box))
+        return chain_geometry.box_label(J1, X2, J3, self.params)
 
     # ----------------------------------------------------------------- force rows
     def _rows(

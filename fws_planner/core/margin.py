@@ -36,6 +36,8 @@ import numpy as np
 import scipy.optimize
 import scipy.sparse
 
+from fws_planner.core.robot import geometry_ok
+
 if TYPE_CHECKING:
     from fws_planner.core.robot import RobotModel
 
@@ -159,9 +161,19 @@ def evaluate(model: RobotModel, q: np.ndarray) -> MarginResult:
     return MarginResult(d, res.lam, res.upper_row, res.lower_row)
 
 
-def feasible(model: RobotModel, q: np.ndarray) -> np.ndarray:
-    """True where q (..., n) (rad) is reachable, inside its joint ranges and has d* > 0."""
+def admissible(model: RobotModel, q: np.ndarray, geometry: bool = True) -> np.ndarray:
+    """True where q (..., n) (rad) is reachable, inside its joint ranges and clear of every
+    geometric limit (walls, obstacles, its own limbs): every limit but the forces.
+    ``geometry=False`` leaves the geometric limits out (for points known to be clear)."""
+    q = np.asarray(q, dtype=float)
+    with np.errstate(invalid="ignore"):
+        ok = (model.reach(q) > 0) & model.joint_ok(q)
+        return ok & geometry_ok(model, q) if geometry else ok
+
+
+def feasible(model: RobotModel, q: np.ndarray, geometry: bool = True) -> np.ndarray:
+    """True where q (..., n) (rad) is admissible (:func:`admissible`) and has d* > 0."""
     q = np.asarray(q, dtype=float)
     d = evaluate(model, q).d_star
     with np.errstate(invalid="ignore"):
-        return (model.reach(q) > 0) & model.joint_ok(q) & (d > 0)
+        return admissible(model, q, geometry) & (d > 0)

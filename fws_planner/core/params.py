@@ -19,12 +19,13 @@ import hashlib
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from fws_planner.core.obstacles import Obstacle, obstacles_from_list
 from fws_planner.exceptions import ParameterError
 
 #: Names of the shipped parameter sets (files ``config/<name>.yaml``).
@@ -33,8 +34,10 @@ NAMED_SETS = ("table1", "table2", "table3")
 #: Keys accepted by :meth:`ClimberParams.with_overrides` and parameter files.
 OVERRIDE_KEYS = (
     "W", "a", "b", "L", "h", "mu_left", "mu_right", "mu", "tau_max", "tau_min",
-    "joint_min", "joint_max", "load",
+    "joint_min", "joint_max", "load", "solid_walls", "link_radius", "limbs_share_plane",
 )
+#: Keys of the world the robot lives in (:class:`ClimberParams`): boolean ones and the rest.
+WORLD_FLAGS = ("solid_walls", "limbs_share_plane")
 
 Triple = tuple[float, float, float]
 
@@ -186,6 +189,22 @@ def _triple(key: str, value: object) -> Triple:
     return tuple(finite_number(key, p, MAX_MAGNITUDE) for p in parts)  # type: ignore[return-value]
 
 
+def flag(key: str, value: object) -> bool:
+    """A boolean parameter from a bool or the strings true/false, yes/no, on/off, 1/0.
+
+    >>> flag("solid_walls", "false"), flag("solid_walls", True)
+    (False, True)
+    """
+    if isinstance(value, bool):
+        return value
+    text = str(value).strip().lower()
+    if text in ("true", "yes", "on", "1"):
+        return True
+    if text in ("false", "no", "off", "0"):
+        return False
+    raise ParameterError(key, value, "must be true or false")
+
+
 @dataclass(frozen=True)
 class ClimberParams:
     """The planar climber of the design note, section 2.
@@ -201,6 +220,15 @@ class ClimberParams:
     tau_max, tau_min: actuator torque limits of joints 1, 2, 3 (N m).
     joint_min, joint_max: optional joint ranges of joints 1, 2, 3 (rad), relative angles.
     load: optional external wrench on the body (Fx N, Fy N, Mz N m) in ``world``.
+    solid_walls: the walls are solid half-planes x <= 0 and x >= L (default): every knee
+        and the body lie in the gap, at least ``link_radius`` from each wall. False is the
+        source paper's world, in which links may pass through the walls.
+    link_radius: radius of the links (m), which are capsules about their axes.
+    limbs_share_plane: the two limbs in contact move in one plane, so their links may not
+        cross or touch each other.
+    obstacles: simple polygons the links of the limbs in contact may not touch, in the
+        frame of these parameters (the stance frame of a model: x from the left wall,
+        y up from the left contact) (m).
 
     Examples
     --------
@@ -221,6 +249,10 @@ class ClimberParams:
     joint_min: Triple | None = None
     joint_max: Triple | None = None
     load: Triple | None = field(default=None)
+    solid_walls: bool = True
+    link_radius: float = 0.0
+    limbs_share_plane: bool = False
+    obstacles: tuple[Obstacle, ...] = ()
 
     def __post_init__(self) -> None:
         for key in ("W", "a", "b", "L", "h", "mu_left", "mu_right"):
@@ -239,6 +271,16 @@ class ClimberParams:
             v = getattr(self, key)
             if v is not None:
                 object.__setattr__(self, key, _triple(key, v))
+        for key in WORLD_FLAGS:
+            object.__setattr__(self, key, flag(key, getattr(self, key)))
+        r = finite_number("link_radius", self.link_radius, MAX_MAGNITUDE)
+        if r < 0.0:
+            raise ParameterError("link_radius", r, "a radius cannot be negative")
+        if self.solid_walls and 2 * r >= self.L:
+            raise ParameterError("link_radius", r, f"links of that radius do not fit in the "
+                                                   f"gap of L = {self.L:g} m")
+        object.__setattr__(self, "link_radius", r)
+        object.__setattr__(self, "obstacles", obstacles_from_list(self.obstacles))
         self._check_ranges()
 
     def _check_ranges(self) -> None:
@@ -325,6 +367,8 @@ class ClimberParams:
                 changes["mu_left"] = changes["mu_right"] = finite_number(key, value)
             elif key in ("tau_max", "tau_min", "joint_min", "joint_max", "load"):
                 changes[key] = _triple(key, value)
+            elif key in WORLD_FLAGS:
+                changes[key] = flag(key, value)
             else:
                 changes[key] = finite_number(key, value)
         return replace(self, **changes)
@@ -335,9 +379,30 @@ class ClimberParams:
         """The load wrench on the body (Fx N, Fy N, Mz N m); by default the weight."""
         return self.load if self.load is not None else (0.0, -self.W, 0.0)
 
+    def paper_world(self) -> ClimberParams:
+        """The same robot in the source paper's world: no solid walls, no obstacles.
+
+        >>> ClimberParams.from_name("table1").paper_world().solid_walls
+        False
+        """
+        return replace(self, solid_walls=False, obstacles=(), limbs_share_plane=False)
+
+    @property
+    def has_geometry(self) -> bool:
+        """Whether any geometric limit applies (solid walls, obstacles, limbs in one plane)."""
+        return bool(self.solid_walls or self.obstacles or self.limbs_share_plane)
+
+    def world_dict(self) -> dict[str, Any]:
+        """The world of these parameters for a JSON output: ``solid_walls``, ``link_radius``
+        (m), ``limbs_share_plane`` and the obstacle names."""
+        return {"solid_walls": self.solid_walls, "link_radius": self.link_radius,
+                "limbs_share_plane": self.limbs_share_plane,
+                "obstacles": [o.name for o in self.obstacles]}
+
     def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-ready dict (tuples become lists)."""
-        d = asdict(self)
+        """Plain JSON-ready dict (tuples become lists, obstacles ``{name, points}``)."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["obstacles"] = [o.to_dict() for o in self.obstacles]
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
 
     def key(self) -> str:

@@ -45,6 +45,40 @@ LABEL_NAMES = {INFEASIBLE: "infeasible", FEASIBLE: "feasible", MIXED: "mixed"}
 
 #: Binding codes below zero are not force rows.
 BIND_NONE, BIND_KINEMATIC, BIND_JOINT = -1, -2, -3
+#: Geometric binding codes: a joint in the left or right wall, the two limbs touching.
+BIND_WALL_LEFT, BIND_WALL_RIGHT, BIND_LIMB_CONTACT = -4, -5, -6
+#: A link touches obstacle k of the model's world: code ``BIND_OBSTACLE - k``.
+BIND_OBSTACLE = -100
+#: Names of the non-force binding codes (obstacles: ``"obstacle"``).
+BIND_NAMES = {BIND_KINEMATIC: "kinematic", BIND_JOINT: "joint_limit",
+              BIND_WALL_LEFT: "wall_left", BIND_WALL_RIGHT: "wall_right",
+              BIND_LIMB_CONTACT: "limb_contact"}
+
+
+def is_geometric(code: np.ndarray | int) -> np.ndarray:
+    """Whether binding codes are geometric (walls, obstacles, limb contact).
+
+    >>> bool(is_geometric(BIND_WALL_LEFT)), bool(is_geometric(BIND_OBSTACLE - 2))
+    (True, True)
+    >>> bool(is_geometric(BIND_JOINT)), bool(is_geometric(3))
+    (False, False)
+    """
+    c = np.asarray(code)
+    return ((c <= BIND_WALL_LEFT) & (c >= BIND_LIMB_CONTACT)) | (c <= BIND_OBSTACLE)
+
+
+def geometry_ok(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """True where configurations q (..., n) (rad) are clear of every geometric limit.
+
+    >>> from fws_planner import BallModel
+    >>> bool(geometry_ok(BallModel(dim=2), np.zeros(2)))
+    True
+    """
+    q = np.asarray(q, dtype=float)
+    codes = getattr(model, "geometry_binding", None)
+    if codes is None:
+        return np.ones(q.shape[:-1], dtype=bool)
+    return np.asarray(codes(q)) == BIND_NONE
 
 
 @runtime_checkable
@@ -54,6 +88,17 @@ class RobotModel(Protocol):
     A new robot is one module with a class that has these attributes and methods; the
     tree, the margin routes, the graph and the planner use nothing else. The planner and
     the body-space maps also use ``ik_body`` and ``contact_report`` where a model has them.
+
+    A robot that lives among geometric limits (walls, obstacles, its own limbs) also has
+
+    * ``geometry_binding(q)``: the geometric limit violated at configurations q (..., n)
+      (rad): BIND_NONE where clear, else BIND_WALL_LEFT, BIND_WALL_RIGHT,
+      ``BIND_OBSTACLE - k`` (obstacle k) or BIND_LIMB_CONTACT (int16 array (...));
+    * ``geometry_box(lo, hi)``: the label of the geometric test over boxes (M, n) (rad):
+      FEASIBLE only if every configuration of the box is clear, INFEASIBLE only if none is;
+    * ``obstacle_names``: the names of its obstacles, by index k.
+
+    A model without them has no geometric limits (:func:`geometry_ok` is then all true).
 
     Examples
     --------

@@ -41,7 +41,9 @@ from fws_planner.core.progress import progress_bar
 from fws_planner.core.robot import (
     BIND_JOINT,
     BIND_KINEMATIC,
+    BIND_NAMES,
     BIND_NONE,
+    BIND_OBSTACLE,
     FEASIBLE,
     INFEASIBLE,
     LABEL_NAMES,
@@ -56,7 +58,7 @@ if TYPE_CHECKING:
 MAX_DEPTH = 12
 #: Revision of the cell tests: bump whenever a change could alter the labels a build
 #: gives, so that FWs cached on disk by an older engine are rebuilt, not served.
-ENGINE_VERSION = 4
+ENGINE_VERSION = 5
 #: Levels of internal subdivision of the finest mixed leaves (``refine`` of the build).
 DEFAULT_REFINE = 3
 
@@ -159,7 +161,8 @@ class ForceWorkspace:
         return self.lo + 0.5 * self.side(self.level)
 
     def binding_names(self) -> list[str | None]:
-        """Per leaf: ``kinematic``, ``joint_limit``, the binding force row, or None."""
+        """Per leaf: ``kinematic``, ``joint_limit``, ``wall_left``, ``wall_right``,
+        ``obstacle``, ``limb_contact``, the binding force row, or None."""
         return [binding_name(self.model, int(b)) for b in self.binding]
 
     # ----------------------------------------------------------------- point location
@@ -268,19 +271,23 @@ class ForceWorkspace:
         }
 
     def cells(self) -> list[dict[str, Any]]:
-        """JSON-ready list of ``{"lo", "hi", "label", "d_star", "binding"}`` (joint space, rad)."""
+        """JSON-ready list of ``{"lo", "hi", "label", "d_star", "binding"}`` (joint space, rad);
+        a cell whose centre touches an obstacle also has ``"obstacle"`` (its name)."""
         lo, hi = self.lo, self.hi
         names = self.binding_names()
         out = []
         for i in range(self.n_leaves):
             d = float(self.d_star[i])
-            out.append({
+            cell = {
                 "lo": [float(v) for v in lo[i]],
                 "hi": [float(v) for v in hi[i]],
                 "label": LABEL_NAMES[int(self.label[i])],
                 "d_star": d if np.isfinite(d) else None,
                 "binding": names[i],
-            })
+            }
+            if names[i] == "obstacle":
+                cell["obstacle"] = obstacle_name(self.model, int(self.binding[i]))
+            out.append(cell)
         return out
 
     def area(self, label: int) -> float:
@@ -290,13 +297,24 @@ class ForceWorkspace:
 
 
 def binding_name(model: RobotModel, code: int) -> str | None:
-    if code == BIND_KINEMATIC:
-        return "kinematic"
-    if code == BIND_JOINT:
-        return "joint_limit"
+    """Name of a binding code: a force row's name, ``kinematic``, ``joint_limit``,
+    ``wall_left``, ``wall_right``, ``obstacle``, ``limb_contact``, or None."""
+    if code in BIND_NAMES:
+        return BIND_NAMES[code]
+    if code <= BIND_OBSTACLE:
+        return "obstacle"
     if code < 0:
         return None
     return model.row_names[code]
+
+
+def obstacle_name(model: RobotModel, code: int) -> str | None:
+    """The obstacle's name for a code ``BIND_OBSTACLE - k``, else None."""
+    if code > BIND_OBSTACLE:
+        return None
+    names = getattr(model, "obstacle_names", ())
+    k = BIND_OBSTACLE - int(code)
+    return names[k] if k < len(names) else None
 
 
 def locate(fw: ForceWorkspace, q: np.ndarray) -> np.ndarray:
@@ -363,7 +381,11 @@ def centre_margins(model: RobotModel,
     res = margin.evaluate(model, centres)
     reach = model.reach(centres)
     joint = model.joint_ok(centres)
+    geometry = getattr(model, "geometry_binding", None)
     binding = pick_binding(model, res.upper_row, res.lower_row)
+    if geometry is not None:
+        geom = np.asarray(geometry(centres))
+        binding = np.where(geom != BIND_NONE, geom, binding)
     binding = np.where(reach <= 0, BIND_KINEMATIC, np.where(~joint, BIND_JOINT, binding))
     binding = np.where(np.isnan(res.d_star) & (reach > 0), BIND_NONE, binding)
     return res, binding.astype(np.int16)
@@ -432,6 +454,9 @@ def build_force_workspace(
     n = model.dim
     offsets = np.array(list(itertools.product((0, 1), repeat=n)), dtype=np.int64)
     idx = np.zeros((1, n), dtype=np.int64)
+    # geometric label of each box: FEASIBLE once a box (or its parent) is proven clear, so
+    # that its children skip the geometric test
+    geom = np.full(1, MIXED, dtype=np.int8)
     levels, indices, labels = [], [], []
     evaluations = tested = 0
     bar = _progress(depth + 1, progress)
@@ -441,14 +466,14 @@ def build_force_workspace(
         lo = model.lower + idx * side
         hi = lo + side
         tested += lo.shape[0]
-        lab, ev = celltests.classify(model, lo, hi, test, split)
+        lab, ev = celltests.classify(model, lo, hi, test, split, geometry=geom)
         evaluations += ev
         if lev == depth and refine > 0 and test == "default":
             # the finest level: decide what the whole-box bounds leave mixed by bounding
             # sub-boxes (the leaves stay; a label holds for the whole leaf)
             und = np.nonzero(lab == MIXED)[0]
             if und.size:
-                sub, ev = celltests.refine(model, lo[und], hi[und], refine)
+                sub, ev = celltests.refine(model, lo[und], hi[und], refine, geometry=geom[und])
                 lab[und] = sub
                 evaluations += ev
         final = lab != MIXED if lev < depth else np.ones_like(lab, dtype=bool)
@@ -457,6 +482,7 @@ def build_force_workspace(
         labels.append(lab[final])
         parents = idx[~final]
         idx = (parents[:, None, :] * 2 + offsets[None, :, :]).reshape(-1, n)
+        geom = np.repeat(geom[~final], offsets.shape[0])
         if bar is not None:
             bar.update(1)
             bar.set_postfix(level=lev, boxes=int(lo.shape[0]), refresh=False)

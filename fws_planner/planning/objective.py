@@ -86,7 +86,7 @@ def segment_costs(model: RobotModel, a: np.ndarray, b: np.ndarray,
     if obj.weight in ("margin", "bottleneck"):
         d = margin.evaluate(model, pts).d_star  # NaN out of reach
         with np.errstate(invalid="ignore"):
-            d = np.where(np.isfinite(d) & model.joint_ok(pts), d, -np.inf)
+            d = np.where(np.isfinite(d) & margin.admissible(model, pts), d, -np.inf)
         low = np.full(m, np.inf)
         np.minimum.at(low, owner, d)
         if obj.weight == "margin":

@@ -58,6 +58,8 @@ import numpy.typing as npt
 from fws_planner.core import margin
 from fws_planner.core.angles import nearest_image, wrap_into
 from fws_planner.core.files import json_safe
+from fws_planner.core.robot import BIND_NONE
+from fws_planner.core.tree import binding_name, obstacle_name
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning import graph as fwgraph
 from fws_planner.planning.cells import PlannerCells, planner_cells
@@ -259,12 +261,18 @@ def resolve_body(fw: ForceWorkspace, body_xy: npt.ArrayLike, elbow: str = "down"
 
 # --------------------------------------------------------------------------- explanations
 def blocking_constraints(model: RobotModel, q: np.ndarray) -> str:
-    """Which constraints bind at q (rad): ``kinematic``, ``joint_limit`` or ``row / row``."""
+    """Which constraints bind at q (rad): ``kinematic``, ``joint_limit``, a geometric one
+    (``wall_left``, ``wall_right``, ``obstacle 'NAME'``, ``limb_contact``) or ``row / row``."""
     q = np.asarray(q, dtype=float)
     if float(model.reach(q)) <= 0.0:
         return "kinematic"
     if not bool(model.joint_ok(q)):
         return "joint_limit"
+    geometry = getattr(model, "geometry_binding", None)
+    code = int(geometry(q)) if geometry is not None else BIND_NONE
+    if code != BIND_NONE:
+        name = obstacle_name(model, code)
+        return f"obstacle {name!r}" if name is not None else str(binding_name(model, code))
     res = margin.evaluate(model, q)
     names = []
     for r in (int(res.upper_row), int(res.lower_row)):

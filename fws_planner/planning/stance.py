@@ -49,6 +49,7 @@ import numpy as np
 from fws_planner.core import kinematics as kin
 from fws_planner.core.angles import wrap_angle
 from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.obstacles import relevant, shifted
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import InputError
 
@@ -134,11 +135,18 @@ class Stance:
         return stance_joint_names(self.left, self.right)
 
     def params_for(self, base: ClimberParams) -> ClimberParams:
-        """The robot parameters of this stance: ``base`` with h = y_right - y_left (m) and
-        the holds' coefficients where the stance has them."""
+        """The robot parameters of this stance: ``base`` with h = y_right - y_left (m), the
+        holds' coefficients where the stance has them, and ``base``'s obstacles (walls'
+        frame) moved into the stance frame, keeping those its limbs can reach (so that
+        stances far from every obstacle share one FW)."""
         mus = {k: v for k, v in (("mu_left", self.mu_left), ("mu_right", self.mu_right))
                if v is not None}
-        return replace(base, h=self.h, **mus)
+        obstacles = base.obstacles
+        if obstacles:
+            reach = base.a + base.b + base.link_radius
+            obstacles = relevant(shifted(obstacles, self.y_left),
+                                 ((0.0, 0.0), (base.L, self.h)), reach)
+        return replace(base, h=self.h, obstacles=obstacles, **mus)
 
     def model(self, base: ClimberParams) -> PlanarClimber:
         """The two-limb model of this stance in its own frame (left contact at the origin)."""

@@ -37,7 +37,7 @@ Example (not run: it builds FWs)::
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -49,6 +49,7 @@ from fws_planner.planning.cache import FwCache
 from fws_planner.planning.cells import planner_cells
 from fws_planner.planning.graph import components
 from fws_planner.planning.planner import attach
+from fws_planner.planning.stance import Stance
 from fws_planner.planning.stance_raster import Raster, Record, component_labels, pointwise_record
 
 if TYPE_CHECKING:
@@ -96,10 +97,12 @@ class Edge:
 
 
 def stance_params(params: ClimberParams, holds: HoldSet, sid: StanceId) -> ClimberParams:
-    """The robot parameters of stance ``sid``: h and both coefficients from its holds."""
-    il, ir, _pose = sid
-    return replace(params, h=round(float(holds.y[ir] - holds.y[il]), 9),
-                   mu_left=float(holds.mu[il]), mu_right=float(holds.mu[ir]))
+    """The robot parameters of stance ``sid``: h and both coefficients from its holds, the
+    obstacles in its frame (:meth:`~fws_planner.planning.stance.Stance.params_for`)."""
+    il, ir, pose = sid
+    stance = Stance("left", "right", float(holds.y[il]), float(holds.y[ir]), pose,
+                    float(holds.mu[il]), float(holds.mu[ir]))
+    return stance.params_for(params)
 
 
 @dataclass(frozen=True)
@@ -160,6 +163,7 @@ class StanceGraph:
                                  f"reach, more than the limit of {MAX_STANCES}")
         self._memo = self.cache.memo  # records and translated edges, kept with the cache
         self._params_key = params.key()
+        self._models: dict[StanceId, PlanarClimber] = {}
         self._records: dict[StanceId, tuple[int, float, str, Record]] = {}
         self._labels: dict[StanceId, np.ndarray] = {}
         self._members: dict[Node, _Members] = {}
@@ -197,7 +201,11 @@ class StanceGraph:
 
     def model(self, sid: StanceId) -> PlanarClimber:
         """The two-limb model of stance ``sid`` in its own frame."""
-        return PlanarClimber(stance_params(self.params, self.holds, sid), pose=sid[2])
+        got = self._models.get(sid)
+        if got is None:
+            got = PlanarClimber(stance_params(self.params, self.holds, sid), pose=sid[2])
+            self._models[sid] = got
+        return got
 
     def y_left(self, sid: StanceId) -> float:
         return float(self.holds.y[sid[0]])
@@ -233,8 +241,11 @@ class StanceGraph:
 
     def _shape(self, sid: StanceId) -> tuple:
         il, ir, pose = sid
+        # the obstacles the stance's limbs can reach, in its own frame (none: shared by
+        # every stance of this shape)
+        world = self.model(sid).params.obstacles if self.params.obstacles else ()
         return ("model", self._params_key, round(float(self.holds.y[ir] - self.holds.y[il]), 9),
-                float(self.holds.mu[il]), float(self.holds.mu[ir]), pose)
+                float(self.holds.mu[il]), float(self.holds.mu[ir]), pose, world)
 
     def refined(self, sid: StanceId) -> bool:
         return sid in self._labels
@@ -488,7 +499,7 @@ def transfer_edges_reference(graph: StanceGraph, node: Node, t: StanceId) -> dic
     def member(s: StanceId, c: int, x: float, y: float, e: int) -> tuple[int, float] | None:
         m = models[s]
         q = m.ik_body(np.array([x, y - graph.y_left(s)]), elbow=elbows[e])
-        if not np.all(np.isfinite(q)) or not m.reach(q) > 0 or not bool(m.joint_ok(q)):
+        if not np.all(np.isfinite(q)) or not bool(margin.admissible(m, q)):
             return None
         d = float(margin.evaluate(m, q).d_star)
         if not d > 0:

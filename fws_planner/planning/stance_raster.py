@@ -120,7 +120,7 @@ def pointwise_record(model: PlanarClimber, raster: Raster, frac: float) -> Recor
         qo = flat[ok]
         dd = margin.evaluate(model, qo).d_star
         with np.errstate(invalid="ignore"):
-            good = model.joint_ok(qo) & np.isfinite(dd) & (dd > 0)
+            good = margin.admissible(model, qo) & np.isfinite(dd) & (dd > 0)
         d[ok[good]] = dd[good]
     shape = (k.size, raster.nx, 2)
     return Record(q.reshape(*shape, 2), d.reshape(shape))

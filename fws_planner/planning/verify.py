@@ -2,8 +2,8 @@
 
 The planner's own checks use the tree's labels; :func:`verify_path` does not trust them:
 it evaluates d* with :func:`fws_planner.core.margin.evaluate` at the waypoints and at
-points sampled on every straight segment, and counts a sample out of reach or outside a
-joint range as -inf.
+points sampled on every straight segment, and counts a sample out of reach, outside a
+joint range or against a wall, an obstacle or the other limb as -inf.
 """
 
 from __future__ import annotations
@@ -67,8 +67,8 @@ def verify_path(model: RobotModel, qs: npt.ArrayLike, samples_per_segment: int =
 
 
 def pointwise_margin(model: RobotModel, pts: np.ndarray) -> np.ndarray:
-    """d* (N) at each configuration of ``pts`` (m, n) (rad); -inf out of reach or outside a joint
-    range."""
+    """d* (N) at each configuration of ``pts`` (m, n) (rad); -inf out of reach, outside a joint
+    range or against a geometric limit (a wall, an obstacle, the other limb)."""
     d = margin.evaluate(model, pts).d_star
-    ok = (model.reach(pts) > 0) & model.joint_ok(pts) & np.isfinite(d)
+    ok = margin.admissible(model, pts) & np.isfinite(d)
     return np.where(ok, d, -np.inf)

@@ -1,0 +1,268 @@
+"""The climber's links in its world: solid walls, obstacles and the other limb.
+
+The two limbs in contact are the chain C_L -> J1 -> X2 -> J3 -> C_R of straight links
+(design note, section 4a), in the stance frame (C_L = (0, 0), C_R = (L, h), m):
+
+* Solid walls (``solid_walls``): the walls are the half-planes x <= 0 and x >= L. Every knee
+  and the body lie in the gap at least ``link_radius`` from each wall; since the gap is
+  convex and the links straight, the whole chain then lies in it (the feet touch their
+  walls only at the contacts).
+* Obstacles: no link, grown by ``link_radius`` into a capsule, touches a polygon.
+* ``limbs_share_plane``: the links of limb 1 (C_L J1, J1 X2) and of limb 2 (X2 J3, J3 C_R)
+  do not touch, except the two that meet at the body X2; capsules keep 2 ``link_radius``
+  apart.
+
+:func:`binding` is the pointwise test (exact), :func:`box_label` the cell test over boxes
+given by interval enclosures of J1, X2 and J3 (:mod:`fws_planner.core.geometry` for the
+hull and crossing proofs): FEASIBLE only when every configuration of the box is clear,
+INFEASIBLE only when none is (a joint box wholly in a wall or a triangle of an obstacle, a
+link that always crosses a chord of an obstacle, two links that always cross), else MIXED.
+
+Example
+-------
+>>> import numpy as np
+>>> from fws_planner.core.params import ClimberParams
+>>> p = ClimberParams.from_name("table2")
+>>> pts = [np.array([[0.3, 0.4]]), np.array([[0.5, 0.0]]), np.array([[1.2, 0.1]])]
+>>> int(binding(*pts, p)[0]) == BIND_WALL_RIGHT     # the right knee is in the wall
+True
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from fws_planner.core import geometry as geo
+from fws_planner.core.robot import (
+    BIND_LIMB_CONTACT,
+    BIND_NONE,
+    BIND_OBSTACLE,
+    BIND_WALL_LEFT,
+    BIND_WALL_RIGHT,
+    FEASIBLE,
+    INFEASIBLE,
+    MIXED,
+)
+
+if TYPE_CHECKING:
+    from fws_planner.core.interval import Interval
+    from fws_planner.core.obstacles import Obstacle
+    from fws_planner.core.params import ClimberParams
+
+#: Pairs of links (indices into C_L J1, J1 X2, X2 J3, J3 C_R) of different limbs that are
+#: not adjacent at the body: those that ``limbs_share_plane`` keeps apart.
+LIMB_PAIRS = ((0, 2), (0, 3), (1, 3))
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Every obstacle of a world as one set of triangles, boundary edges and chords (m),
+    each row tagged with its obstacle's index k: one vectorised call covers them all."""
+
+    triangles: np.ndarray    # (T, 3, 2)
+    edges: np.ndarray        # (E, 2, 2)
+    edge_owner: np.ndarray   # (E,)
+    triangle_owner: np.ndarray  # (T,)
+    chords: np.ndarray       # (C, 2, 2)
+    bounds: np.ndarray       # (4,) xmin, ymin, xmax, ymax of all
+    edge_boxes: np.ndarray   # (E, 4) bounding box of each edge
+    triangle_boxes: np.ndarray  # (T, 4) bounding box of each triangle
+
+
+@functools.lru_cache(maxsize=64)
+def scene(obstacles: tuple[Obstacle, ...]) -> Scene:
+    """The :class:`Scene` of ``obstacles`` (built once per obstacle set)."""
+    tris = np.concatenate([o.triangles for o in obstacles])
+    edges = np.concatenate([o.edges for o in obstacles])
+    chords = np.concatenate([o.chords for o in obstacles])
+    t_own = np.concatenate([np.full(o.triangles.shape[0], k) for k, o in enumerate(obstacles)])
+    e_own = np.concatenate([np.full(o.edges.shape[0], k) for k, o in enumerate(obstacles)])
+    pts = edges.reshape(-1, 2)
+    bounds = np.concatenate([pts.min(axis=0), pts.max(axis=0)])
+    return Scene(tris, edges, e_own, t_own, chords, bounds, geo.aabb(edges), geo.aabb(tris))
+
+
+def binding(J1: np.ndarray, X2: np.ndarray, J3: np.ndarray, p: ClimberParams) -> np.ndarray:
+    """The geometric limit violated at each configuration (int16, BIND_NONE where clear).
+
+    Parameters
+    ----------
+    J1, X2, J3 : numpy.ndarray
+        Knee 1, body and knee 3 (..., 2) (m, stance frame); NaN (out of reach) counts as
+        clear here (the reach test refuses it).
+    p : ClimberParams
+        The robot and its world.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) codes, first violated of: left wall, right wall, obstacle k (the first k a
+        link touches), limb contact.
+    """
+    shape = J1.shape[:-1]
+    out = np.full(shape, BIND_NONE, dtype=np.int16)
+    r = p.link_radius
+    joints = np.stack([J1[..., 0], X2[..., 0], J3[..., 0]], axis=-1)
+    if p.solid_walls:
+        right = (joints > p.L - r).any(axis=-1)
+        out = np.where(right, BIND_WALL_RIGHT, out)
+        left = (joints < r).any(axis=-1)
+        out = np.where(left, BIND_WALL_LEFT, out)
+    links = _links(J1, X2, J3, p)
+    if p.obstacles:
+        flat = out.reshape(-1)
+        idx = np.nonzero(flat == BIND_NONE)[0]
+        sc = scene(p.obstacles)
+        first = np.full(idx.size, len(p.obstacles), dtype=np.int64)
+        for s, e in links:
+            s, e = s.reshape(-1, 2)[idx], e.reshape(-1, 2)[idx]
+            first = np.minimum(first, _first_touched(s, e, sc, r, len(p.obstacles)))
+        hit = first < len(p.obstacles)
+        flat[idx[hit]] = BIND_OBSTACLE - first[hit]
+        out = flat.reshape(shape)
+    if p.limbs_share_plane:
+        touch = np.zeros(shape, dtype=bool)
+        for i, j in LIMB_PAIRS:
+            with np.errstate(invalid="ignore"):
+                touch |= geo.segment_distance(*links[i], *links[j]) <= 2 * r
+        out = np.where((out == BIND_NONE) & touch, BIND_LIMB_CONTACT, out)
+    return out.astype(np.int16)
+
+
+def _first_touched(s: np.ndarray, e: np.ndarray, sc: Scene, r: float,
+                   none: int) -> np.ndarray:
+    """Index of the first obstacle that segments [s, e] (N, 2) touch (distance <= r), or
+    ``none``: (N,) int. A segment touches a polygon when its start lies in one of its
+    triangles or it comes within r of one of its edges; only pairs whose bounding boxes
+    come within r are measured."""
+    out = np.full(s.shape[0], none, dtype=np.int64)
+    with np.errstate(invalid="ignore"):
+        seg = np.concatenate([np.minimum(s, e), np.maximum(s, e)], axis=-1)
+        near = geo.boxes_near(seg, sc.bounds, r)
+        n = np.nonzero(near)[0]
+        if n.size == 0:
+            return out
+        i, j = np.nonzero(geo.boxes_near(seg[n][:, None], sc.edge_boxes[None], r))
+        a, b, c, d = s[n[i]], e[n[i]], sc.edges[j, 0], sc.edges[j, 1]
+        touch = geo.segments_meet(a, b, c, d) if r == 0.0 else geo.segment_distance(
+            a, b, c, d) <= r
+        np.minimum.at(out, n[i[touch]], sc.edge_owner[j[touch]])
+        pt = np.concatenate([s[n], s[n]], axis=-1)
+        i, j = np.nonzero(geo.boxes_near(pt[:, None], sc.triangle_boxes[None], 0.0))
+        inside = geo.point_in_triangle(s[n[i]], sc.triangles[j])
+        np.minimum.at(out, n[i[inside]], sc.triangle_owner[j[inside]])
+    return out
+
+
+def _links(J1, X2, J3, p: ClimberParams) -> list[tuple[np.ndarray, np.ndarray]]:
+    CL = np.zeros_like(J1)
+    CR = np.broadcast_to(np.array([p.L, p.h]), J1.shape)
+    return [(CL, J1), (J1, X2), (X2, J3), (J3, CR)]
+
+
+def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
+              J3: tuple[Interval, Interval], p: ClimberParams) -> np.ndarray:
+    """Label of the geometric test over boxes, from enclosures of J1, X2, J3 ((x, y)
+    Intervals of shape (M,), m): FEASIBLE, INFEASIBLE or MIXED (int8, (M,))."""
+    M = np.broadcast_to(J1[0].lo, np.shape(J1[0].lo)).shape[0]
+    label = np.full(M, FEASIBLE, dtype=np.int8)
+    bad = np.zeros(M, dtype=bool)
+    r = p.link_radius
+    undefined = np.zeros(M, dtype=bool)
+    for v in (*J1, *X2, *J3):
+        undefined |= ~(np.isfinite(v.lo) & np.isfinite(v.hi))
+    if p.solid_walls:
+        for x in (J1[0], X2[0], J3[0]):
+            inside = (x.lo >= r + geo.EPS) & (x.hi <= p.L - r - geo.EPS)
+            bad |= (x.hi < r - geo.EPS) | (x.lo > p.L - r + geo.EPS)
+            label[~inside] = MIXED
+    if p.obstacles or p.limbs_share_plane:
+        corners = _corner_sets(J1, X2, J3, p, M)
+        links = [(corners[0], corners[1]), (corners[1], corners[2]),
+                 (corners[2], corners[3]), (corners[3], corners[4])]
+        live = np.nonzero(~bad & ~undefined)[0]
+        if p.obstacles and live.size:
+            sc = scene(p.obstacles)
+            free = np.ones(live.size, dtype=bool)
+            hit = np.zeros(live.size, dtype=bool)
+            for A, B in links:
+                a, b = A[live], B[live]
+                clear = geo.hulls_clear_of_triangles(a, b, sc.triangles, r)
+                free &= clear
+                near = np.nonzero(~clear & ~hit)[0]
+                if near.size:
+                    hit[near] |= geo.always_crosses_chords(a[near], b[near], sc.chords)
+                    if b.shape[1] > 1:
+                        hit[near] |= _inside_some_triangle(b[near], sc.triangles)
+            label[live[~free]] = MIXED
+            bad[live[hit]] = True
+            live = live[~hit]
+        if p.limbs_share_plane and live.size:
+            free = np.ones(live.size, dtype=bool)
+            hit = np.zeros(live.size, dtype=bool)
+            for i, j in LIMB_PAIRS:
+                (a, b), (c, d) = links[i], links[j]
+                free &= geo.hulls_clear(a[live], b[live], c[live], d[live], 2 * r)
+                hit |= geo.always_cross(a[live], b[live], c[live], d[live])
+            label[live[~free]] = MIXED
+            bad[live[hit]] = True
+    label[undefined & ~bad] = MIXED
+    return np.where(bad, INFEASIBLE, label).astype(np.int8)
+
+
+def _corner_sets(J1, X2, J3, p: ClimberParams, M: int) -> list[np.ndarray]:
+    """Corner sets of C_L (M, 1, 2), J1, X2, J3 (M, 4, 2) and C_R (M, 1, 2) (m)."""
+    def corners(v: tuple[Interval, Interval]) -> np.ndarray:
+        x, y = v
+        return geo.box_corners(np.broadcast_to(x.lo, (M,)), np.broadcast_to(x.hi, (M,)),
+                               np.broadcast_to(y.lo, (M,)), np.broadcast_to(y.hi, (M,)))
+
+    CL = np.zeros((M, 1, 2))
+    CR = np.broadcast_to(np.array([p.L, p.h]), (M, 1, 2))
+    return [CL, corners(J1), corners(X2), corners(J3), CR]
+
+
+def _inside_some_triangle(corners: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Whether a joint box (corners (M, 4, 2)) lies wholly in one triangle (convex: its
+    four corners do): (M,) bool."""
+    inside = geo.points_in_triangles(corners, tris)    # (M, 4, T)
+    return inside.all(axis=1).any(axis=-1)
+
+
+def binding_reference(J1: np.ndarray, X2: np.ndarray, J3: np.ndarray,
+                      p: ClimberParams) -> int:
+    """The slow, independent route of :func:`binding` for one configuration (points (2,),
+    m): shapely's distances between the links and the polygons, in plain Python. The node
+    re-checks every plan it sends with it.
+
+    Examples
+    --------
+    >>> from fws_planner.core.params import ClimberParams
+    >>> p = ClimberParams.from_name("table2")
+    >>> binding_reference(np.array([0.3, 0.4]), np.array([0.5, 0.0]), np.array([1.2, 0.1]), p)
+    -5
+    """
+    import shapely
+
+    chain = [(0.0, 0.0), tuple(map(float, J1)), tuple(map(float, X2)), tuple(map(float, J3)),
+             (p.L, p.h)]
+    r = p.link_radius
+    if p.solid_walls:
+        xs = [c[0] for c in chain[1:4]]
+        if any(x < r for x in xs):
+            return BIND_WALL_LEFT
+        if any(x > p.L - r for x in xs):
+            return BIND_WALL_RIGHT
+    links = [shapely.LineString([chain[k], chain[k + 1]]) for k in range(4)]
+    for k, ob in enumerate(p.obstacles):
+        poly = shapely.Polygon(ob.points)
+        if any(poly.distance(link) <= r for link in links):
+            return BIND_OBSTACLE - k
+    if p.limbs_share_plane and any(links[i].distance(links[j]) <= 2 * r
+                                   for i, j in LIMB_PAIRS):
+        return BIND_LIMB_CONTACT
+    return BIND_NONE
