@@ -20,23 +20,29 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fws_planner.core.robot import BIND_KINEMATIC, FEASIBLE, INFEASIBLE
+from fws_planner.core.robot import BIND_JOINT, BIND_KINEMATIC, FEASIBLE, INFEASIBLE, is_geometric
 
 if TYPE_CHECKING:
     from fws_planner.core.tree import ForceWorkspace
 
-#: Display categories: the four colours of the figures.
-OUT_OF_REACH, OBSTACLE, FREE, UNRESOLVED = 0, 1, 2, 3
-CATEGORY_NAMES = ("out of reach", "constraint obstacle", "feasible", "mixed")
+#: Display categories, the colours of the figures: out of reach, a force obstacle (torque or
+#: friction binds), feasible, mixed (unresolved), a joint-range obstacle, a geometric
+#: obstacle (a wall, an obstacle or the other limb in the way).
+OUT_OF_REACH, OBSTACLE, FREE, UNRESOLVED, JOINT_RANGE, GEOMETRIC = 0, 1, 2, 3, 4, 5
+CATEGORY_NAMES = ("out of reach", "force obstacle", "feasible", "mixed",
+                  "joint-range obstacle", "geometric obstacle")
 
 
 def leaf_categories(fw: ForceWorkspace) -> np.ndarray:
-    """Per leaf: OUT_OF_REACH, OBSTACLE, FREE or UNRESOLVED."""
+    """Per leaf: OUT_OF_REACH, OBSTACLE (force), FREE, UNRESOLVED, JOINT_RANGE or GEOMETRIC
+    (an infeasible leaf by what binds at its centre)."""
     cat = np.full(fw.n_leaves, UNRESOLVED, dtype=np.int8)
     cat[fw.label == FEASIBLE] = FREE
     inf = fw.label == INFEASIBLE
+    cat[inf] = OBSTACLE
     cat[inf & (fw.binding == BIND_KINEMATIC)] = OUT_OF_REACH
-    cat[inf & (fw.binding != BIND_KINEMATIC)] = OBSTACLE
+    cat[inf & (fw.binding == BIND_JOINT)] = JOINT_RANGE
+    cat[inf & is_geometric(fw.binding)] = GEOMETRIC
     return cat
 
 

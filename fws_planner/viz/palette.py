@@ -15,8 +15,11 @@ Examples
 from __future__ import annotations
 
 #: Body-space categories, indexed like :data:`fws_planner.core.bodyspace.CATEGORY_NAMES`
-#: (out of reach, obstacle, free, unresolved).
-CATEGORY_COLOURS = ("#4d4d4d", "#d62728", "#a1d99b", "#fdd49e")
+#: (out of reach, force obstacle, free, unresolved, joint-range obstacle, geometric
+#: obstacle).
+CATEGORY_COLOURS = ("#4d4d4d", "#d62728", "#a1d99b", "#fdd49e", "#e08214", "#542788")
+#: Walls and obstacle polygons drawn in the figures (solid walls: hatched in this colour).
+SOLID = "#542788"
 #: Paths by weight.
 PATH_COLOURS = {"distance": "#0b3d91", "margin": "#c2185b", "bottleneck": "#00838f"}
 #: The body path on RViz.
