@@ -106,14 +106,16 @@ def test_sheet_grids_only_add_free_cells_next_to_feasible_ones(case):
         assert np.all(g.data[~same] == 0)  # what changes becomes free
         # ... and only where the feasible region passes through the cell, or within a
         # quarter cell of it: a dense sample there finds a feasible leaf of the sheet
+        # (101 x 101: with solid walls the region can be a sliver along the wall x = 0,
+        # which a 25 x 25 sample missed in a cell it does pass through)
         added = np.argwhere(~same)
         assert 0 < len(added) < 0.5 * (centre == 0).sum()
         rng = np.random.default_rng(1)
         e = 0.26 * res
         for i, j in added[rng.choice(len(added), min(40, len(added)), replace=False)]:
             x0, y_lo = g.origin[0] + j * res, g.origin[1] + i * res - y0
-            pts = np.stack(np.meshgrid(np.linspace(x0 - e, x0 + res + e, 25),
-                                       np.linspace(y_lo - e, y_lo + res + e, 25)),
+            pts = np.stack(np.meshgrid(np.linspace(x0 - e, x0 + res + e, 101),
+                                       np.linspace(y_lo - e, y_lo + res + e, 101)),
                            -1).reshape(-1, 2)
             q = fw.model.ik_body(pts, elbow=elbow)
             ok = np.all(np.isfinite(q), axis=1)
