@@ -2,8 +2,9 @@
 
 ``~/force_workspace``, ``~/force_workspace/<sheet>`` and ``~/get_force_workspace``: the FW of
 the current stance rasterised in body space, one raster per sheet of the left limb
-(:data:`SHEETS`): 0 feasible, 100 constraint obstacle or out of reach, -1 mixed / unknown
-(the node's rasters: :func:`fws_planner.ros.worker.sheet_grids`). Row-major from the
+(:data:`SHEETS`): 0 feasible, 100 obstacle (force, joint range or geometric: a wall, an
+obstacle polygon or the other limb in the way) or out of reach, -1 mixed / unknown (the
+node's rasters: :func:`fws_planner.ros.worker.sheet_grids`). Row-major from the
 origin cell (lower-left), x fastest, as OccupancyGrid specifies.
 
 Frames (design note, section 7). :class:`OccupancyData` is planar: its ``origin`` and
@@ -35,12 +36,22 @@ from geometry_msgs.msg import Point, Quaternion
 from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import Header
 
-from fws_planner.core.bodyspace import FREE, OBSTACLE, OUT_OF_REACH, UNRESOLVED, BodyMap
+from fws_planner.core.bodyspace import (
+    FREE,
+    GEOMETRIC,
+    JOINT_RANGE,
+    OBSTACLE,
+    OUT_OF_REACH,
+    UNRESOLVED,
+    BodyMap,
+)
 from fws_planner.exceptions import InputError
 from fws_planner.planning.stance import WORLD
 
-#: Occupancy value of each body-space category.
-OCCUPANCY = {FREE: 0, OBSTACLE: 100, OUT_OF_REACH: 100, UNRESOLVED: -1}
+#: Occupancy value of each body-space category: every obstacle (force, joint range,
+#: geometric) and out of reach occupied, feasible free, mixed unknown.
+OCCUPANCY = {FREE: 0, OBSTACLE: 100, OUT_OF_REACH: 100, JOINT_RANGE: 100, GEOMETRIC: 100,
+             UNRESOLVED: -1}
 #: The sheets of the left limb (its knee clockwise of C_L -> body, or counter-clockwise),
 #: by the names of their topics ``~/force_workspace/<sheet>``.
 SHEETS = ("elbow_down", "elbow_up")

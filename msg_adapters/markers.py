@@ -6,7 +6,10 @@ with the sheet of each point, its vertices coloured by sheet, :data:`SHEET_COLOU
 ``transfers`` (SPHERE_LIST of the transfer points), ``robot`` (LINE_STRIP C_L, J1, X2,
 J3, C_R), ``holds`` (SPHERE_LIST of the holds, each coloured by its friction coefficient,
 :func:`hold_colour`) and ``holds_used`` (larger, translucent spheres around the holds a
-plan stands on). A new FW's scene starts with a DELETEALL, so it replaces the old one.
+plan stands on), ``walls`` (LINE_LIST of the solid walls x = 0 and x = L over the heights
+drawn) and ``obstacles`` (one closed LINE_STRIP per obstacle polygon, id its index, ``text``
+its name), both in :data:`fws_planner.viz.palette.SOLID`. A new FW's scene starts with a
+DELETEALL, so it replaces the old one.
 
 Frames (design note, section 7): a :class:`MarkerScene` is planar, (x, y) as the library
 speaks it; the markers put each point at world (x, 0, z = y), in the x-z plane where the
@@ -50,6 +53,8 @@ SHEET_COLOURS = {SHEETS[0]: palette.BODY_PATH, SHEETS[1]: palette.REFERENCE}
 HOLD_SIZE, HOLD_USED_SIZE = 0.02, 0.04
 #: Thickness (m) of the cell tiles across the plane, as a fraction of the cell size.
 TILE = 0.1
+#: Line widths (m) of the solid walls and of the obstacles' outlines.
+WALL_WIDTH, OBSTACLE_WIDTH = 0.008, 0.004
 
 
 @dataclass(frozen=True)
@@ -76,6 +81,11 @@ class MarkerScene:
         Friction coefficient of each hold (N,) (-); NaN when read back from markers.
     holds_used : ndarray
         Positions (M, 2) of the holds a plan stands on.
+    walls : ndarray
+        The solid walls as segments: pairs of end points (2K, 2) (m); empty when the walls
+        are not solid.
+    obstacles : tuple of (str, ndarray)
+        Each obstacle's name and its polygon's vertices (N, 2) (m), in order.
     """
 
     cells: dict[int, np.ndarray] = field(default_factory=dict)
@@ -87,6 +97,8 @@ class MarkerScene:
     holds: np.ndarray = field(default_factory=lambda: EMPTY)
     hold_mu: np.ndarray = field(default_factory=lambda: np.zeros(0))
     holds_used: np.ndarray = field(default_factory=lambda: EMPTY)
+    walls: np.ndarray = field(default_factory=lambda: EMPTY)
+    obstacles: tuple[tuple[str, np.ndarray], ...] = ()
 
     def with_path_sheets(self, sheets: Sequence[str]) -> MarkerScene:
         """This scene with the sheet of each path point (one per point of ``path``)."""
@@ -110,6 +122,17 @@ def hold_positions(holds: HoldSet, wall_gap: float) -> np.ndarray:
     xy = np.array([[0.0 if h.wall == "left" else float(wall_gap), h.y] for h in holds],
                   dtype=float)
     return xy.reshape(-1, 2)
+
+
+def wall_segments(wall_gap: float, low: float, high: float) -> np.ndarray:
+    """The solid walls x = 0 and x = ``wall_gap`` (L) from height ``low`` to ``high`` (m),
+    as the pairs of end points (4, 2) of :attr:`MarkerScene.walls`.
+
+    >>> wall_segments(0.304, -0.1, 0.5).tolist()
+    [[0.0, -0.1], [0.0, 0.5], [0.304, -0.1], [0.304, 0.5]]
+    """
+    L = float(wall_gap)
+    return np.array([[0.0, low], [0.0, high], [L, low], [L, high]], dtype=float)
 
 
 def hold_colour(mu: float) -> tuple[float, float, float, float]:
@@ -187,6 +210,15 @@ def markers_to_msg(scene: MarkerScene, header: Header | None = None,
     if len(scene.holds_used):
         out.markers.append(_marker(header, "holds_used", 0, Marker.SPHERE_LIST, HOLD_USED_SIZE,
                                    _colour(palette.TRANSFER_STAR, 0.5), scene.holds_used))
+    if len(scene.walls):
+        out.markers.append(_marker(header, "walls", 0, Marker.LINE_LIST, WALL_WIDTH,
+                                   _colour(palette.SOLID), scene.walls))
+    for k, (name, xy) in enumerate(scene.obstacles):
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        m = _marker(header, "obstacles", k, Marker.LINE_STRIP, OBSTACLE_WIDTH,
+                    _colour(palette.SOLID), np.vstack([xy, xy[:1]]))  # the ring closed
+        m.text = str(name)
+        out.markers.append(m)
     return out
 
 
@@ -200,17 +232,24 @@ def _sheet_of_colour(c: ColorRGBA) -> str | None:
 
 def markers_from_msg(msg: MarkerArray) -> MarkerScene:
     """The scene of markers written by :func:`markers_to_msg` (planar (x, y) = world's
-    (x, z); the holds' coefficients are colours only and come back NaN)."""
+    (x, z); the holds' coefficients are colours only and come back NaN; the obstacles in
+    the order of their ids)."""
     cells: dict[int, np.ndarray] = {}
     parts = {"path": EMPTY, "transfers": EMPTY, "robot": EMPTY, "holds": EMPTY,
-             "holds_used": EMPTY}
+             "holds_used": EMPTY, "walls": EMPTY}
     size = 0.005
     sheets: tuple[str, ...] = ()
+    obstacles: dict[int, tuple[str, np.ndarray]] = {}
     for m in msg.markers:
         if m.action != Marker.ADD:
             continue
         xy = np.array([[p.x, p.z] for p in m.points], dtype=float).reshape(-1, 2)
-        if m.ns == "cells":
+        if m.ns == "obstacles":
+            ring = xy[:-1] if len(xy) > 1 and np.array_equal(xy[0], xy[-1]) else xy
+            obstacles[int(m.id)] = (str(m.text), ring)
+        elif m.ns == "walls":
+            parts["walls"] = xy
+        elif m.ns == "cells":
             cells[int(m.id)] = xy
             size = float(m.scale.x)
         elif m.ns in parts:
@@ -221,4 +260,5 @@ def markers_from_msg(msg: MarkerArray) -> MarkerScene:
     return MarkerScene(cells, size, parts["path"], parts["transfers"], parts["robot"],
                        path_sheets=sheets, holds=parts["holds"],
                        hold_mu=np.full(len(parts["holds"]), np.nan),
-                       holds_used=parts["holds_used"])
+                       holds_used=parts["holds_used"], walls=parts["walls"],
+                       obstacles=tuple(obstacles[k] for k in sorted(obstacles)))

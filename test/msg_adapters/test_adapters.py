@@ -17,7 +17,16 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fws_planner.core import margin
-from fws_planner.core.bodyspace import FREE, OBSTACLE, OUT_OF_REACH, UNRESOLVED, body_map
+from fws_planner.core.bodyspace import (
+    CATEGORY_NAMES,
+    FREE,
+    GEOMETRIC,
+    JOINT_RANGE,
+    OBSTACLE,
+    OUT_OF_REACH,
+    UNRESOLVED,
+    body_map,
+)
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.core.tree import build_force_workspace
@@ -25,6 +34,7 @@ from fws_planner.exceptions import InputError
 from fws_planner.planning.chart_path import ChartPath, TrajectorySegment
 from fws_planner.planning.stance import Contact, JointReading
 from fws_planner.planning.waypoint import Waypoint
+from fws_planner.viz import palette
 from msg_adapters.contacts import contacts_from_msg, contacts_to_msg
 from msg_adapters.diagnostics import (
     ERROR,
@@ -35,6 +45,7 @@ from msg_adapters.diagnostics import (
     diagnostics_to_msg,
 )
 from msg_adapters.grid import (
+    OCCUPANCY,
     OccupancyData,
     occupancy_from_body_map,
     occupancy_from_msg,
@@ -42,7 +53,7 @@ from msg_adapters.grid import (
 )
 from msg_adapters.joints import joint_state_from_msg, joint_state_to_msg
 from msg_adapters.load import load_from_msg, load_to_msg
-from msg_adapters.markers import MarkerScene, markers_from_msg, markers_to_msg
+from msg_adapters.markers import MarkerScene, markers_from_msg, markers_to_msg, wall_segments
 from msg_adapters.paths import (
     Endpoint,
     PlanRequest,
@@ -357,6 +368,9 @@ def test_occupancy_values_follow_the_body_map_categories(table1_map):
     assert np.all(g.data[bm.category == OBSTACLE] == 100)
     assert np.all(g.data[bm.category == OUT_OF_REACH] == 100)
     assert np.all(g.data[bm.category == UNRESOLVED] == -1)
+    # solid walls (the default world): cells where a knee or the body is in a wall
+    assert np.any(bm.category == GEOMETRIC), "test premise: the walls are solid"
+    assert np.all(g.data[bm.category == GEOMETRIC] == 100)
     assert g.origin == pytest.approx((bm.x[0] - 0.005, bm.y[0] - 0.005))
     # cell centres in world: feasible ones are feasible configurations by the library
     i, j = np.nonzero(g.data == 0)
@@ -365,6 +379,19 @@ def test_occupancy_values_follow_the_body_map_categories(table1_map):
     assert len(q) > 50 and margin.feasible(fw.model, q).all()
     assert g.value_at(float(x[0]), float(y[0])) == 0
     assert g.value_at(10.0, 10.0) is None
+
+
+def test_every_category_has_its_occupancy_value():
+    assert sorted(OCCUPANCY) == list(range(len(CATEGORY_NAMES)))
+    assert {c: OCCUPANCY[c] for c in (FREE, UNRESOLVED)} == {FREE: 0, UNRESOLVED: -1}
+    assert all(OCCUPANCY[c] == 100 for c in (OBSTACLE, OUT_OF_REACH, JOINT_RANGE, GEOMETRIC))
+    # joint-range cells too: a FW with joint limits
+    p = replace(ClimberParams.from_name("table1"), joint_min=(-1.0, -3.0, -3.0),
+                joint_max=(1.0, 3.0, 3.0))
+    bm = body_map(build_force_workspace(PlanarClimber(p), depth=5), 0.01, "down")
+    g = occupancy_from_body_map(bm)
+    assert np.any(bm.category == JOINT_RANGE), "test premise: joint ranges bind somewhere"
+    assert np.all(g.data[bm.category == JOINT_RANGE] == 100)
 
 
 def test_occupancy_grids_round_trip(table1_map):
@@ -416,6 +443,36 @@ def test_markers_round_trip():
     assert back.robot.tolist() == scene.robot.tolist()
     update = markers_to_msg(MarkerScene(path=scene.path), clear=False)
     assert [m.ns for m in update.markers] == ["path"]
+
+
+def test_walls_and_obstacles_are_drawn_in_the_solid_colour_and_round_trip():
+    ledge = np.array([[0.11, -0.07], [0.2, -0.07], [0.2, -0.012], [0.11, -0.012]])
+    pipe = np.array([[0.05, 0.4], [0.12, 0.42], [0.08, 0.47]])
+    walls = wall_segments(0.304, -0.3, 0.6)
+    scene = MarkerScene(cells={GEOMETRIC: np.array([[0.01, 0.0]]),
+                               JOINT_RANGE: np.array([[0.02, 0.0]])},
+                        walls=walls, obstacles=(("ledge", ledge), ("pipe", pipe)))
+    msg = markers_to_msg(scene)
+    by = {(m.ns, m.id): m for m in msg.markers[1:]}
+    assert by[("walls", 0)].type == Marker.LINE_LIST
+    assert [by[("obstacles", k)].type for k in (0, 1)] == [Marker.LINE_STRIP] * 2
+    assert [by[("obstacles", k)].text for k in (0, 1)] == ["ledge", "pipe"]
+    solid = palette.rgba(palette.SOLID)[:3]
+    for key in (("walls", 0), ("obstacles", 0), ("obstacles", 1)):
+        c = by[key].color
+        assert (c.r, c.g, c.b) == pytest.approx(solid)
+    ring = np.array([[p.x, p.z] for p in by[("obstacles", 0)].points])
+    assert np.array_equal(ring[0], ring[-1]) and np.allclose(ring[:-1], ledge)
+    assert all(p.y == 0.0 for m in msg.markers for p in m.points)  # world's x-z plane
+    # the new categories have their palette colours
+    for cat in (GEOMETRIC, JOINT_RANGE):
+        c = by[("cells", cat)].color
+        assert (c.r, c.g, c.b) == pytest.approx(palette.rgba(palette.CATEGORY_COLOURS[cat])[:3])
+    back = markers_from_msg(msg)
+    assert np.array_equal(back.walls, walls)
+    assert [n for n, _ in back.obstacles] == ["ledge", "pipe"]
+    assert np.allclose(back.obstacles[0][1], ledge) and np.allclose(back.obstacles[1][1], pipe)
+    assert sorted(back.cells) == sorted([GEOMETRIC, JOINT_RANGE])
 
 
 # ----------------------------------------------------------------- diagnostics and status
