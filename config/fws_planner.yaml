@@ -14,6 +14,11 @@
       mu_right: 0.8
       tau_max: [5.74, 5.74, 5.74]
       tau_min: [-5.74, -5.74, -5.74]
+      # the robot's world: solid walls (knees and body stay in the gap), links as capsules
+      # of link_radius (m), the two limbs in one plane or not; obstacles: ~/obstacles
+      solid_walls: true
+      link_radius: 0.0
+      limbs_share_plane: false
     limbs: [limb1, limb2, limb3]
     pose: 1
     left_elbow: down

@@ -1,7 +1,9 @@
 """The ROS 2 planner node ``fws_planner`` (``python -m fws_planner.node``, ``fws_planner_node``).
 
 Inputs (relative names, remappable): ``stance`` (sensor_msgs/MultiDOFJointState),
-``load`` (geometry_msgs/WrenchStamped), ``joint_states`` (sensor_msgs/JointState).
+``load`` (geometry_msgs/WrenchStamped), ``joint_states`` (sensor_msgs/JointState), and
+latched ``~/holds`` (sensor_msgs/PointCloud2) and ``~/obstacles``
+(visualization_msgs/MarkerArray, :mod:`fws_planner.ros.world`).
 Services: ``~/plan`` and ``~/plan_climb`` (nav_msgs/srv/GetPlan), ``~/get_force_workspace``
 (nav_msgs/srv/GetMap). Outputs: ``~/joint_trajectory``, ``~/force_workspace`` (transient
 local), ``~/body_path``, ``~/markers``, ``/diagnostics``, ``~/status``. docs/ros.md
@@ -98,6 +100,7 @@ from fws_planner.ros.worker import (
     cache_of,
     sheet_of,
 )
+from fws_planner.ros.world import World
 from msg_adapters.contacts import contacts_from_msg
 from msg_adapters.grid import OccupancyData, occupancy_to_msg
 from msg_adapters.holds import holds_from_cloud
@@ -114,11 +117,12 @@ MAX_WAITING = EXECUTOR_THREADS - 2
 RECENT_STANCES = 8
 
 
-class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
+class PlannerNode(Transitions, Reporting, PlanServices, World, LifecycleNode):
     """The ``fws_planner`` lifecycle node: its transitions are :class:`Transitions`, its
     log lines, counters and diagnostics :class:`Reporting`, its services and plan
-    publishing :class:`PlanServices`. Unconfigured it has only its
-    parameters, ``~/status``, ``/diagnostics`` and its lifecycle services."""
+    publishing :class:`PlanServices`, its world (walls, obstacles) :class:`World`.
+    Unconfigured it has only its parameters, ``~/status``, ``/diagnostics`` and its
+    lifecycle services."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
@@ -131,6 +135,7 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
         self._cv = threading.Condition()
         self._count_lock = threading.Lock()
         self._serving = False
+        self._obstacles = ()  # from ~/obstacles (world's x-z plane); kept across cleanup
         self._reset_state()
         self._closing = False
         self._waiting = 0  # requests waiting in wait_active / _current_q (under _cv)
@@ -189,7 +194,7 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
         if not self.configured:  # configure validates them all together
             return SetParametersResult(successful=True)
         try:
-            settings_from(self._values(params))
+            self.world_settings(self._values(params))
         except Exception as exc:  # ParameterError, or anything else a value can cause
             self.say("warn", f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
@@ -199,15 +204,21 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
         if not self.configured or self._cache is None:
             return
         try:
-            old = self.settings
-            new = settings_from(self._values())
-            self.settings = new
+            with self._cv:  # not between ~/obstacles and its settings
+                old = self.settings
+                new = self.settings = self.world_settings(self._values(), check=False)
             names = ", ".join(p.name for p in params)
             if new.cache_key != old.cache_key:
                 self._cache = cache_of(new)
             if new.robot.key() != old.robot.key():
                 self._cache.invalidate()
-                self.say("info", f"robot parameters changed ({names}): FW cache invalidated")
+                with self._cv:
+                    pending = len(self._segment_timers)
+                self.cancel_segments()  # planned for the old robot or world: not sent
+                cancelled = (f"; {pending} trajectory segment(s) not sent yet cancelled"
+                             if pending else "")
+                self.say("info", f"robot parameters changed ({names}): FW cache "
+                                 f"invalidated{cancelled}")
             if new.fw_key != old.fw_key or new.map_resolution != old.map_resolution:
                 with self._cv:
                     self._request_build_locked(f"parameters changed ({names})")
@@ -272,6 +283,7 @@ class PlannerNode(Transitions, Reporting, PlanServices, LifecycleNode):
             return
         s = self.settings
         holds = holds_from_cloud(msg, s.robot.L, s.wall_tolerance, s.plane_tolerance)
+        self.check_holds_clear(holds)
         with self._cv:
             self._holds = holds if len(holds) else None
             active = self._active

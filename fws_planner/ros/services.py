@@ -5,7 +5,9 @@ and what a served plan publishes (``~/joint_trajectory``, ``~/body_path``, ``~/m
 use the node's settings, its FW cache, the FW being served (``wait_active``), the latest
 joint state (``_current_q``), its publishers and its reporting (``say``, ``refuse``,
 ``bug``). Every plan is re-verified with :func:`fws_planner.planning.planner.verify_path`
-before it leaves; one that fails is not sent and is logged as a bug. A request that fails
+before it leaves, and its chain checked against the walls and the obstacles by the
+independent shapely route (:mod:`fws_planner.ros.recheck`); one that fails is not sent and
+is logged as a bug. A request that fails
 gets an empty plan (or map), the reason on ``~/status``.
 """
 
@@ -24,6 +26,10 @@ from nav_msgs.msg import Path
 from nav_msgs.srv import GetMap, GetPlan
 
 from fws_planner.core import margin
+from fws_planner.core.chain_geometry import binding_reference
+from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.params import ClimberParams
+from fws_planner.core.robot import BIND_NONE
 from fws_planner.exceptions import FwsError, InputError, PlanningError
 from fws_planner.planning import planner
 from fws_planner.planning.chart_path import (
@@ -36,9 +42,11 @@ from fws_planner.planning.chart_path import (
     transfer_gaps,
 )
 from fws_planner.planning.climb import climb_path, segment_of
-from fws_planner.planning.stance import WORLD, chain, q_from_reading
+from fws_planner.planning.stance import WORLD, Stance, chain, q_from_reading
 from fws_planner.ros.inputs import stance_key
+from fws_planner.ros.recheck import clash_text, first_clash, reference_params
 from fws_planner.ros.worker import Active
+from fws_planner.ros.world import world_parts
 from msg_adapters.grid import occupancy_to_msg
 from msg_adapters.markers import MarkerScene, hold_positions, markers_to_msg
 from msg_adapters.paths import (
@@ -176,6 +184,7 @@ class PlanServices:
                                 "leaves the cells proven feasible; not sent", "not_certified")
         qs = np.array([w.q for w in path.waypoints], dtype=float)
         self._verify(active.model, qs, active.stance.chart)
+        _verify_geometry(active.job.settings.robot, active.stance, active.model, qs)
         seg = segment_of(active.stance, active.model, path.waypoints)
         cp = assemble([replace(seg, body_of=carried_body(active.model))], s.law)
         if path.goal_adjusted:
@@ -202,13 +211,18 @@ class PlanServices:
         start = self._start_q(active, request, deadline)
         with self._cv:
             holds = self._holds
-        cp, parts = climb_path(active.model, active.stance, start,
+        world = active.job.settings.robot
+        # climb_path hands its model's parameters to the gait as the walls' frame: give it
+        # the world's obstacles, not those the current stance keeps in its own frame
+        walls_frame = PlanarClimber(replace(active.model.params, obstacles=world.obstacles),
+                                    pose=active.model.pose)
+        cp, parts = climb_path(walls_frame, active.stance, start,
                                (request.goal.x, request.goal.y), request.tolerance,
                                self.settings.climb_options(), self._cache, holds=holds)
         # timed again with the body the joints carry in each stance (the gait times it
         # with the waypoints' body positions only)
         cp = retimed(cp, self.settings.law, [carried_body(model) for _stance, model in parts])
-        self._verify_climb(cp, parts)
+        self._verify_climb(cp, parts, world)
         with self._cv:
             L = self.settings.robot.L
             self._holds_used[id(cp)] = np.unique(np.array(
@@ -221,9 +235,10 @@ class PlanServices:
                 self._climb_poses.pop(next(iter(self._climb_poses)))
         return cp
 
-    def _verify_climb(self, cp: ChartPath, parts: list) -> None:
-        """Every segment of a climb in its own stance, both sides of every transfer, and
-        the transfers' body positions (VerificationError)."""
+    def _verify_climb(self, cp: ChartPath, parts: list, world: ClimberParams) -> None:
+        """Every segment of a climb in its own stance (its chain against ``world``'s walls
+        and obstacles too), both sides of every transfer, and the transfers' body
+        positions (VerificationError)."""
         segments = cp.segments()
         if len(segments) != len(parts):
             raise VerificationError(f"climb has {len(segments)} segments for {len(parts)} "
@@ -232,6 +247,7 @@ class PlanServices:
             qs = np.array([p.q for p in cp.points[first:last + 1]], dtype=float)
             self._verify(model, np.unwrap(qs, axis=0), stance.chart)
             _verify_lp(model, qs, stance.chart)
+            _verify_geometry(world, stance, model, qs)
         for k, i in enumerate(cp.transfers()):  # both sides of each transfer, afresh
             for side, (_st, model) in ((cp.points[i], parts[k]), (cp.points[i + 1], parts[k + 1])):
                 self._verify(model, np.array([side.q]), side.chart)
@@ -307,8 +323,9 @@ class PlanServices:
               transfers: np.ndarray | None = None, cells: bool = False,
               holds_used: np.ndarray | None = None) -> MarkerScene:
         """The ~/markers scene: the FW's cells (if ``cells``), a plan's body path and
-        transfer points (world, m), the robot as its joint state shows it, and the holds
-        of ``~/holds`` (coloured by coefficient) with those a climb uses."""
+        transfer points (world, m), the robot as its joint state shows it, the holds of
+        ``~/holds`` (coloured by coefficient) with those a climb uses, and the world the
+        FW was built in: its solid walls and obstacles."""
         robot = np.zeros((0, 2))
         with self._cv:
             reading, holds = self._joint, self._holds
@@ -320,6 +337,7 @@ class PlanServices:
             except FwsError:
                 pass
         L = self.settings.robot.L
+        walls, obstacles = world_parts(active.job.settings.robot, active.stance, holds)
         return MarkerScene(cells=active.scene_cells if cells else {},
                            cell_size=active.scene_cell_size,
                            path=np.zeros((0, 2)) if path is None else path,
@@ -327,7 +345,8 @@ class PlanServices:
                            robot=robot,
                            holds=hold_positions(holds, L) if holds else np.zeros((0, 2)),
                            hold_mu=np.array([h.mu for h in holds]) if holds else np.zeros(0),
-                           holds_used=np.zeros((0, 2)) if holds_used is None else holds_used)
+                           holds_used=np.zeros((0, 2)) if holds_used is None else holds_used,
+                           walls=walls, obstacles=obstacles)
 
 
 def carried_body(model: Any) -> BodyOf:
@@ -342,12 +361,17 @@ def lp_margin(model: Any, qs: np.ndarray, samples: int = LP_SAMPLES) -> float:
     spread, the first and the last included) by the LP route
     (:func:`fws_planner.core.margin.d_star_highs`), independent of the closed form the
     planner and :func:`~fws_planner.planning.planner.verify_path` use; -inf where a
-    configuration is out of reach or outside its joint ranges."""
+    configuration is out of reach, outside its joint ranges, or its chain touches a wall,
+    an obstacle or the other limb by the shapely route
+    (:func:`~fws_planner.core.chain_geometry.binding_reference`)."""
     qs = np.atleast_2d(np.asarray(qs, dtype=float))
     idx = np.unique(np.linspace(0, len(qs) - 1, min(samples, len(qs))).round().astype(int))
     worst = math.inf
     for q in qs[idx]:
         if not (model.reach(q) > 0 and model.joint_ok(q)):
+            return -math.inf
+        J1, X2, J3 = (np.asarray(v, dtype=float) for v in model.points(q))
+        if binding_reference(J1, X2, J3, model.params) != BIND_NONE:
             return -math.inf
         G, R = model.rows(q)
         worst = min(worst, margin.d_star_highs(np.asarray(G, dtype=float),
@@ -361,3 +385,14 @@ def _verify_lp(model: Any, qs: np.ndarray, chart: str) -> None:
     if not d > 0:
         raise VerificationError(f"plan in {chart} failed re-verification by the LP route "
                                 f"(min d* {d:.4g} N <= 0 on a subsample); not sent")
+
+
+def _verify_geometry(world: ClimberParams, stance: Stance, model: Any, qs: np.ndarray) -> None:
+    """VerificationError if the chain of ``model`` touches a wall, an obstacle of
+    ``world`` (walls' frame, moved into ``stance``'s) or the other limb at a waypoint of
+    ``qs`` (rad) or the middle of a segment, by the independent shapely route
+    (:func:`fws_planner.ros.recheck.first_clash`)."""
+    clash = first_clash(model, reference_params(world, stance, model), qs)
+    if clash is not None:
+        raise VerificationError(f"plan in {stance.chart} failed the geometric re-check: "
+                                f"{clash_text(clash, len(qs))}; not sent")

@@ -31,7 +31,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 
-from fws_planner.core.params import ClimberParams, config_dir, load_yaml_file
+from fws_planner.core.params import ClimberParams, config_dir, flag, load_yaml_file
 from fws_planner.core.tree import MAX_DEPTH
 from fws_planner.exceptions import ParameterError
 from fws_planner.planning import planner
@@ -56,7 +56,11 @@ ROBOT_DEFAULTS: dict[str, Any] = {
     "mu_left": _T1.mu_left, "mu_right": _T1.mu_right,
     "tau_max": list(_T1.tau_max), "tau_min": list(_T1.tau_min),
     "joint_min": list(_FULL[0]), "joint_max": list(_FULL[1]),
+    "solid_walls": _T1.solid_walls, "link_radius": _T1.link_radius,
+    "limbs_share_plane": _T1.limbs_share_plane,
 }
+#: The robot parameters that are booleans (true or false, nothing else).
+ROBOT_FLAGS = ("solid_walls", "limbs_share_plane")
 ROBOT_DOC = {
     "W": "body weight (N); the default load is (0, -W)",
     "a": "length of each limb's link at the wall (m)",
@@ -68,6 +72,12 @@ ROBOT_DOC = {
     "tau_min": "lower torque limits of joints 1, 2, 3 (N m)",
     "joint_min": "lower joint limits of joints 1, 2, 3 (rad, relative angles; -pi = none)",
     "joint_max": "upper joint limits of joints 1, 2, 3 (rad, relative angles; pi = none)",
+    "solid_walls": "the walls are solid: knees and body stay in the gap, at least "
+                   "link_radius from each wall (false: the source paper's world)",
+    "link_radius": "radius of the links, capsules about their axes (m); walls and obstacles "
+                   "keep this far from the link axes",
+    "limbs_share_plane": "the two limbs in contact move in one plane, so their links may not "
+                         "cross or touch",
 }
 
 #: The planner's other parameters: name -> (default, description).
@@ -216,19 +226,31 @@ def robot_params(values: Mapping[str, Any]) -> ClimberParams:
     values : mapping
         ``W`` (N), ``a``, ``b``, ``L`` (m), ``mu_left``, ``mu_right`` (-), ``tau_max``,
         ``tau_min`` (N m, one or three each), ``joint_min``, ``joint_max`` (rad, one or
-        three each), keyed without the ``robot.`` prefix.
+        three each), ``solid_walls``, ``limbs_share_plane`` (true or false; absent: the
+        defaults) and ``link_radius`` (m; absent: 0), keyed without the ``robot.`` prefix.
 
     Returns
     -------
     ClimberParams
-        The robot; ParameterError if a value is refused.
+        The robot, without obstacles (they come from ``~/obstacles``); ParameterError if a
+        value is refused.
 
     Examples
     --------
     >>> robot_params(ROBOT_DEFAULTS).joint_min is None
     True
+    >>> robot_params({**ROBOT_DEFAULTS, "solid_walls": 1})
+    Traceback (most recent call last):
+    ...
+    fws_planner.exceptions.ParameterError: parameter robot.solid_walls=1 refused: must be \
+true or false
     """
     data = {k: values[k] for k in ("W", "a", "b", "L", "mu_left", "mu_right")}
+    for key in ROBOT_FLAGS:
+        if key in values:
+            data[key] = _flag(values, key, f"robot.{key}")
+    if "link_radius" in values:
+        data["link_radius"] = values["link_radius"]
     data["tau_max"] = tuple(values["tau_max"])
     data["tau_min"] = tuple(values["tau_min"])
     jmin, jmax = tuple(values["joint_min"]), tuple(values["joint_max"])
@@ -342,11 +364,12 @@ def settings_from(values: Mapping[str, Any]) -> Settings:
     )
 
 
-def _flag(values: Mapping[str, Any], name: str) -> bool:
-    """The boolean parameter ``name``; ParameterError for anything but true or false."""
+def _flag(values: Mapping[str, Any], name: str, key: str | None = None) -> bool:
+    """The boolean parameter ``name`` (refusals name it ``key``, if given);
+    ParameterError for anything but true or false."""
     v = values[name]
     if not isinstance(v, bool):
-        raise ParameterError(name, v, "must be true or false")
+        raise ParameterError(key or name, v, "must be true or false")
     return v
 
 
@@ -420,11 +443,14 @@ def typed_like(value: Any, builtin: Any) -> Any:
 
     Examples
     --------
-    >>> typed_like(0, 0.5), typed_like([1, 2], [0.5])
-    (0.0, [1.0, 2.0])
+    >>> typed_like(0, 0.5), typed_like([1, 2], [0.5]), typed_like("false", True)
+    (0.0, [1.0, 2.0], False)
     """
-    if isinstance(builtin, bool):
-        return bool(value)
+    if isinstance(builtin, bool):  # true/false, yes/no, on/off, 1/0; else left as it is
+        try:
+            return flag("value", value)
+        except ParameterError:
+            return value
     if isinstance(builtin, float):
         return float(value)
     if isinstance(builtin, int):

@@ -32,7 +32,6 @@ from visualization_msgs.msg import MarkerArray
 
 from fws_planner.exceptions import FwsError
 from fws_planner.ros.runtime import latched, reliable, service_queue
-from fws_planner.ros.settings import settings_from
 from fws_planner.ros.worker import Builder, cache_of
 from msg_adapters.grid import SHEETS
 
@@ -60,8 +59,8 @@ class Transitions:
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Validate the parameters, open the cache, create outputs, services and timer."""
-        try:
-            self.settings = settings_from(self._values())
+        try:  # the obstacles held stay (the latched ~/obstacles is not delivered again)
+            self.settings = self.world_settings(self._values(), check=False)
         except Exception as exc:  # ParameterError, or anything else a value can cause
             self.configure_error = exc
             if not getattr(self, "_starting", False):
@@ -151,7 +150,9 @@ class Transitions:
                 # best effort receives reliable and best-effort (sensor data) publishers
                 (JointState, "joint_states", self.on_joint_states, qos_profile_sensor_data),
                 # the holds a perception node publishes latched, as the design note says
-                (PointCloud2, "~/holds", self.on_holds, latched())):
+                (PointCloud2, "~/holds", self.on_holds, latched()),
+                # the world's obstacles, latched like the holds (msg_adapters.obstacles)
+                (MarkerArray, "~/obstacles", self.on_obstacles, latched())):
             self.create_subscription(kind, topic, callback, qos,
                                      callback_group=self._group_inputs)
 

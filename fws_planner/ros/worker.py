@@ -13,7 +13,8 @@ has its own raster (:func:`sheet_grids`), and :func:`sheet_of` says which one a
 configuration q is on. A raster cell of a sheet is free (0) when a configuration of a
 feasible leaf, on that sheet, puts the body in it, so that a plan's body path, point by
 point, lies in free cells of the sheet it is on; the other cells take the category of
-their centre's configuration (100 obstacle or out of reach, -1 mixed).
+their centre's configuration (100 obstacle, force, joint-range or geometric, or out of
+reach; -1 mixed).
 """
 
 from __future__ import annotations
@@ -28,7 +29,15 @@ from typing import Any
 
 import numpy as np
 
-from fws_planner.core.bodyspace import FREE, OBSTACLE, UNRESOLVED, BodyMap, body_map
+from fws_planner.core.bodyspace import (
+    FREE,
+    GEOMETRIC,
+    JOINT_RANGE,
+    OBSTACLE,
+    UNRESOLVED,
+    BodyMap,
+    body_map,
+)
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.core.robot import FEASIBLE
@@ -44,6 +53,8 @@ from msg_adapters.grid import SHEET_OF_ELBOW, SHEETS, OccupancyData, occupancy_f
 
 #: Smallest cell of the ~/markers raster (m).
 MARKER_CELL = 0.01
+#: Body-space categories drawn as ~/markers cells (out of reach is not drawn).
+MARKER_CATEGORIES = (FREE, OBSTACLE, UNRESOLVED, JOINT_RANGE, GEOMETRIC)
 #: The library's ``elbow`` of each sheet.
 ELBOW_OF_SHEET = {sheet: elbow for elbow, sheet in SHEET_OF_ELBOW.items()}
 #: Body-space step (a fraction of the raster cell) between the samples of a leaf's edges.
@@ -315,11 +326,12 @@ def sheet_grids(fw: Any, resolution: float, y_offset: float = 0.0
 
 
 def _marker_cells(bm: BodyMap) -> tuple[dict, float]:
-    """Cell centres per category of a body map, on cells of at least MARKER_CELL m."""
+    """Cell centres per category of :data:`MARKER_CATEGORIES` of a body map, on cells of
+    at least MARKER_CELL m."""
     k = max(1, math.ceil(MARKER_CELL / bm.resolution))  # RViz needs no finer cells
     centres = np.stack(np.meshgrid(bm.x[::k], bm.y[::k]), axis=-1)
     cat = bm.category[::k, ::k]
-    return {c: centres[cat == c] for c in (FREE, OBSTACLE, UNRESOLVED)}, k * bm.resolution
+    return {c: centres[cat == c] for c in MARKER_CATEGORIES}, k * bm.resolution
 
 
 def build_active(job: Job, cache: FwCache) -> Active:
