@@ -20,7 +20,7 @@ Example
 -------
 >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace, plan
 >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
->>> path = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.85, 0.0)),
+>>> path = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.7, 0.25)),
 ...             weight="margin")
 >>> path.min_d_star > 0 and verify_path(fw.model, path.qs) > 0
 True

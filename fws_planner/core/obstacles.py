@@ -103,11 +103,14 @@ crosses itself (self-intersection near (0.5, 0.5))
         from shapely.validation import explain_validity
 
         poly = shapely.Polygon(pts)
-        if poly.area < MIN_AREA:
-            raise ParameterError(key, pts, f"degenerate polygon: area {poly.area:.3g} m^2")
+        centred = np.asarray(pts) - np.mean(pts, axis=0)
+        if np.linalg.matrix_rank(centred, tol=1e-12 * max(1.0, float(np.abs(centred).max()))) < 2:
+            raise ParameterError(key, pts, "degenerate polygon: its vertices lie on one line")
         if not poly.is_valid:
             raise ParameterError(key, pts, f"the polygon crosses itself "
                                            f"({_validity(explain_validity(poly))})")
+        if poly.area < MIN_AREA:
+            raise ParameterError(key, pts, f"degenerate polygon: area {poly.area:.3g} m^2")
         tris = _triangulate(pts)
         p = np.asarray(pts, dtype=float)
         object.__setattr__(self, "triangles", tris)

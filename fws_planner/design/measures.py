@@ -69,7 +69,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import scipy.ndimage
 
-from fws_planner.core.bodyspace import FREE, OBSTACLE, UNRESOLVED, BodyMap, body_map
+from fws_planner.core.bodyspace import (
+    FREE,
+    GEOMETRIC,
+    JOINT_RANGE,
+    OBSTACLE,
+    UNRESOLVED,
+    BodyMap,
+    body_map,
+)
 from fws_planner.core.params import ClimberParams, finite_number
 from fws_planner.core.robot import BIND_KINEMATIC, FEASIBLE, INFEASIBLE
 from fws_planner.core.tree import binding_name
@@ -245,10 +253,19 @@ class DesignMeasures:
 
 
 def obstacle_names(model: PlanarClimber) -> list[str]:
-    """Binding names an obstacle can carry for ``model``: its force rows (and joint_limit)."""
+    """Binding names an obstacle can carry for ``model``: its force rows, joint_limit (with
+    joint ranges) and the geometric ones of its world (wall_left, wall_right with solid
+    walls, obstacle, limb_contact)."""
     names = list(dict.fromkeys(model.row_names))
-    if getattr(model.params, "joint_min", None) is not None:
+    p = model.params
+    if getattr(p, "joint_min", None) is not None:
         names.append("joint_limit")
+    if getattr(p, "solid_walls", False):
+        names += ["wall_left", "wall_right"]
+    if getattr(p, "obstacles", ()):
+        names.append("obstacle")
+    if getattr(p, "limbs_share_plane", False):
+        names.append("limb_contact")
     return names
 
 
@@ -299,7 +316,7 @@ def measure(fw: ForceWorkspace, resolution: float | None = None, elbow: str = "d
     reachable = float(lens.sum()) * cell
     feasible = float(free.sum()) * cell
     obstacles = dict.fromkeys(obstacle_names(fw.model), 0.0)
-    obst = bm.category == OBSTACLE
+    obst = np.isin(bm.category, (OBSTACLE, JOINT_RANGE, GEOMETRIC))
     if obst.any():
         codes = np.asarray(fw.binding, dtype=np.int64)[bm.leaf[obst]]
         uniq, counts = np.unique(codes, return_counts=True)

@@ -39,7 +39,7 @@ Example
 -------
 >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
 >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
->>> a = resolve_body(fw, (0.8, 0.55)); b = resolve_body(fw, (0.85, 0.0))
+>>> a = resolve_body(fw, (0.8, 0.55)); b = resolve_body(fw, (0.7, 0.25))
 >>> path = plan(fw, a, b, weight="distance")
 >>> path.min_d_star > 0, path.certified, sorted(path.waypoints[0].to_dict())
 (True, True, ['body', 'd_star', 'friction_ratio', 'q', 'torques'])
@@ -126,7 +126,7 @@ class PlannedPath:
     --------
     >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
     >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
-    >>> p = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.85, 0.0)))
+    >>> p = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.7, 0.25)))
     >>> p.qs.shape[1], p.bodies.shape[1], p.certified, p.fully_certified
     (2, 2, True, True)
     >>> sorted(p.to_dict())[:4]
@@ -421,7 +421,7 @@ def plan(fw: ForceWorkspace, start_q: npt.ArrayLike, goal_q: npt.ArrayLike,
     --------
     >>> from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
     >>> fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
-    >>> path = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.85, 0.0)))
+    >>> path = plan(fw, resolve_body(fw, (0.8, 0.55)), resolve_body(fw, (0.7, 0.25)))
     >>> path
     PlannedPath(weight='distance', waypoints=..., length_body=... m, min_d_star=... N)
     >>> path.min_d_star > 0

@@ -25,7 +25,7 @@ def test_import_and_a_build_load_no_heavy_or_ros_module():
     loaded = _loaded_after(
         "import fws_planner as f\n"
         "fw = f.build_force_workspace(f.PlanarClimber(f.ClimberParams.from_name('table2')), 5)\n"
-        "f.plan(fw, f.resolve_body(fw, (0.8, 0.55)), f.resolve_body(fw, (0.85, 0.0)))\n"
+        "f.plan(fw, f.resolve_body(fw, (0.8, 0.55)), f.resolve_body(fw, (0.7, 0.25)))\n"
         "f.body_map(fw, 0.02)")
     assert loaded == set()
 
@@ -61,7 +61,7 @@ def test_label_is_an_int_enum_matching_the_stored_codes():
 def test_results_have_short_reprs():
     f = fws_planner
     fw = f.build_force_workspace(f.PlanarClimber(f.ClimberParams.from_name("table2")), 6)
-    path = f.plan(fw, f.resolve_body(fw, (0.8, 0.55)), f.resolve_body(fw, (0.85, 0.0)),
+    path = f.plan(fw, f.resolve_body(fw, (0.8, 0.55)), f.resolve_body(fw, (0.7, 0.25)),
                   weight="margin")
     for obj in (fw, path, path.waypoints[0], f.body_map(fw, 0.01)):
         assert len(repr(obj)) < 200, repr(obj)[:300]

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from fws_planner.cli import parser as cli
-from fws_planner.core.bodyspace import OBSTACLE, body_map
+from fws_planner.core.bodyspace import GEOMETRIC, JOINT_RANGE, OBSTACLE, body_map
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.core.robot import FEASIBLE
@@ -155,7 +155,7 @@ def test_body_space_measures_scale_with_the_lengths():
     m = measure(build_force_workspace(PlanarClimber(scaled(base, 1.7, k)), depth=6))
     # the trees are equal leaf by leaf (above); a raster cell centre that lies on a leaf
     # boundary may land on either side after scaling: allow two raster cells
-    cell = m.resolution**2
+    cell = m.resolution**2 * (1 + 1e-9)  # two whole cells, not less by a rounding error
     assert m.feasible_area == pytest.approx(k * k * m0.feasible_area, abs=2 * cell)
     assert m.vertical_reach == pytest.approx(k * m0.vertical_reach, abs=2 * m.resolution)
     assert m.components == m0.components
@@ -193,7 +193,9 @@ def test_vectorised_measures_equal_the_cell_by_cell_reference(fw6, elbow, connec
 def test_measures_are_consistent_with_the_body_map(fw6):
     m = measure(fw6)
     bm = body_map(fw6, resolution=m.resolution)
-    assert sum(m.obstacles.values()) == pytest.approx(bm.area(OBSTACLE), rel=1e-12)
+    blocked = bm.area(OBSTACLE) + bm.area(JOINT_RANGE) + bm.area(GEOMETRIC)
+    assert bm.area(GEOMETRIC) > 0  # solid walls
+    assert sum(m.obstacles.values()) == pytest.approx(blocked, rel=1e-12)
     assert 0 < m.feasible_area < m.reachable_area
     assert m.feasible_fraction == pytest.approx(m.feasible_area / m.reachable_area)
     # the lens of table1 (a + b = L, h = 0): two discs of radius L, area (2pi/3 - sqrt3/2) L^2

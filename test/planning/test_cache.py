@@ -69,7 +69,7 @@ def test_disk_round_trip_gives_the_same_fw(model, tmp_path):
     _same_fw(fw, again)
     assert second.stats.disk_hits == 1 and second.stats.builds == 0
     assert again.stats.count == fw.stats.count
-    a, b = resolve_body(fw, (0.62, 0.6)), resolve_body(fw, (0.75, 0.05))
+    a, b = resolve_body(fw, (0.62, 0.6)), resolve_body(fw, (0.7, 0.25))
     np.testing.assert_allclose(plan(again, a, b).qs, plan(fw, a, b).qs)
     # the archive holds no pickles
     with np.load(files[0], allow_pickle=False) as z:

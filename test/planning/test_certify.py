@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_planner import A_BODY, B_BODY, Shifted
+from test_planner import A_BODY, B_BODY, TABLE2_PAPER, Shifted
 
-from fws_planner import ClimberParams, PlanarClimber, build_force_workspace
+from fws_planner import PlanarClimber, build_force_workspace
 from fws_planner.core import margin
 from fws_planner.core.interval import Interval
 from fws_planner.core.robot import FEASIBLE
@@ -24,7 +24,7 @@ from fws_planner.planning.planner import plan, resolve_body, verify_path
 
 @pytest.fixture(scope="module")
 def fw2():
-    return build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=6)
+    return build_force_workspace(PlanarClimber(TABLE2_PAPER), depth=6)
 
 
 def _dense_ok(model, qs, k=64):
@@ -112,7 +112,7 @@ def test_a_start_in_a_mixed_leaf_is_attached_by_a_sampled_segment(fw2):
 
 
 def test_certified_path_across_the_seam():
-    base = PlanarClimber(ClimberParams.from_name("table2"))
+    base = PlanarClimber(TABLE2_PAPER)
     shifted = Shifted(base, (np.pi, 0.0))
     fw = build_force_workspace(shifted, depth=6)
     a, b = resolve_body(fw, A_BODY), resolve_body(fw, B_BODY)
@@ -227,7 +227,7 @@ def test_widest_path_agrees_with_brute_force(fw2):
 def test_margin_and_bottleneck_paths_near_the_dense_grid_optimum():
     from fws_planner.bench.optimum import DenseGrid
 
-    fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=7)
+    fw = build_force_workspace(PlanarClimber(TABLE2_PAPER), depth=7)
     a, b = resolve_body(fw, A_BODY), resolve_body(fw, B_BODY)
     ref = DenseGrid(fw.model, level=9)
     opt = ref.margin_optimum(a, b)

@@ -19,14 +19,34 @@ from fws_planner.planning.graph import components
 from fws_planner.planning.planner import plan, resolve_body, verify_path
 
 #: The paper's A and B for Table 2 (our choice): either side of the actuator 3 / right
-#: wall friction obstacle near the right wall, left elbow down.
+#: wall friction obstacle near the right wall, left elbow down. They are the paper's
+#: example, in the paper's world: with solid walls B puts the right knee in the right wall
+#: (test_paper_b_is_in_the_wall_with_solid_walls).
 A_BODY = (0.62, 0.60)
 B_BODY = (0.75, -0.10)
+#: Table 2 in the paper's world (walls not solid, no obstacles).
+TABLE2_PAPER = ClimberParams.from_name("table2").paper_world()
 
 
 @pytest.fixture(scope="module")
 def fw2():
-    return build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=7)
+    return build_force_workspace(PlanarClimber(TABLE2_PAPER), depth=7)
+
+
+def test_paper_b_is_in_the_wall_with_solid_walls():
+    """The paper's A -> B does not exist with solid walls: B puts limb 2's knee in the right
+    wall with limb 2 elbow-down, A does with elbow-up."""
+    p = ClimberParams.from_name("table2")
+    for pose, body in ((1, B_BODY), (2, A_BODY)):
+        m = PlanarClimber(p, pose=pose)
+        q = m.ik_body(np.array(body))
+        J3 = np.array([float(v) for v in m.points(q)[2]])
+        assert J3[0] > p.L  # the knee is inside the right wall
+        fw = build_force_workspace(m, depth=6)
+        with pytest.raises(PlanningError, match="wall_right"):
+            plan(fw, resolve_body(fw, A_BODY), resolve_body(fw, B_BODY))
+        assert bool(margin.feasible(PlanarClimber(p.paper_world(), pose=pose), q[None])[0]) \
+            or pose == 2
 
 
 @pytest.fixture(scope="module")
@@ -239,6 +259,12 @@ class Shifted:
     def joint_box(self, lo, hi):
         return self.base.joint_box(lo - self.offset, hi - self.offset)
 
+    def geometry_binding(self, q):
+        return self.base.geometry_binding(self._q(q))
+
+    def geometry_box(self, lo, hi):
+        return self.base.geometry_box(lo - self.offset, hi - self.offset)
+
     def rows_box(self, lo, hi):
         return self.base.rows_box(lo - self.offset, hi - self.offset)
 
@@ -254,7 +280,7 @@ class Shifted:
 
 
 def test_path_across_the_seam_is_found_and_continuous(fw2):
-    base = PlanarClimber(ClimberParams.from_name("table2"))
+    base = PlanarClimber(TABLE2_PAPER)
     shifted = Shifted(base, (np.pi, 0.0))  # the feasible region now straddles q1 = +-pi
     fw = build_force_workspace(shifted, depth=7)
     a, b = resolve_body(fw, A_BODY), resolve_body(fw, B_BODY)
@@ -296,7 +322,8 @@ def test_cli_plan_writes_the_contract_json_and_a_figure(tmp_path):
     out, png = tmp_path / "plan.json", tmp_path / "plan.png"
     rc = main(["plan", "--params", "table2", "--pose", "1", "--start-body", "0.62,0.6",
                "--goal-body", "0.75,-0.1", "--weight", "margin", "--alpha", "5", "--depth",
-               "6", "--left-elbow", "down", "--out", str(out), "--png", str(png)])
+               "6", "--left-elbow", "down", "--set", "solid_walls=false", "--out", str(out),
+               "--png", str(png)])
     assert rc == 0
     import json
 
@@ -315,7 +342,7 @@ def test_cli_plan_writes_the_contract_json_and_a_figure(tmp_path):
     out2 = tmp_path / "plan_q.json"
     assert main(["plan", "--params", "table2", "--start-q", f"{q_a[0]},{q_a[1]}", "--goal-q",
                  f"{q_b[0]},{q_b[1]}", "--weight", "margin", "--depth", "6",
-                 "--out", str(out2)]) == 0
+                 "--set", "solid_walls=false", "--out", str(out2)]) == 0
     assert json.loads(out2.read_text())["length_body"] == pytest.approx(doc["length_body"])
 
 

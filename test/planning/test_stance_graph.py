@@ -48,7 +48,9 @@ def _start(graph: StanceGraph):
     return (sid, _component(fw, q)), _world_body(fw, stance, q)
 
 
-def test_edges_agree_with_the_point_by_point_reference(params, cache):
+@pytest.mark.parametrize("world", ["solid", "paper"])
+def test_edges_agree_with_the_point_by_point_reference(params, cache, world):
+    params = params if world == "solid" else params.paper_world()
     graph = StanceGraph(params, DEAD_END, DEPTH, cache, resolution=0.05)
     start, _xy = _start(graph)
     checked = 0
@@ -68,7 +70,7 @@ def test_edges_agree_with_the_point_by_point_reference(params, cache):
                 for k in fast:
                     assert fast[k] == pytest.approx(slow[k], rel=1e-9)
                 checked += len(fast)
-    assert checked > 5
+    assert checked > (5 if world == "paper" else 3)   # not vacuous (solid walls: fewer)
     # a relaxed node over-approximates the refined ones: members, and edges
     fresh = StanceGraph(params, DEAD_END, DEPTH, cache, resolution=0.05)
     node = (fresh.nodes_of(start[0])[0][0], -1)
