@@ -4,7 +4,9 @@ Without ``--holds`` the climb stands on evenly spaced footholds (``--foothold-sp
 with the robot's coefficients; with ``--holds FILE.yaml`` on the holds of the file, each
 with its own coefficient. Exit status 0: the climb; 3: no climb through these holds (one
 line on stderr saying how high the body can get and what stops it, the ``--out`` JSON
-with ``"reached": false``, ``"reason"`` and the best partial climb); 2: bad input.
+with ``"reached": false``, ``"reason"`` and the best partial climb); 2: bad input. The
+JSON says which world the climb was planned in (``"world"``); ``--obstacles`` are in the
+walls' frame (the heights of the holds), and none may cover a hold or a start contact.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from fws_planner.core.files import json_safe, write_json
 from fws_planner.exceptions import InputError, ParameterError
 from fws_planner.planning.gait import DEFAULT_FOOTHOLD_SPACING
 from fws_planner.planning.planner import DEFAULT_SPACING, WEIGHTS
+from fws_planner.viz.captions import world_caption
 
 #: Exit status when no climb exists through the holds.
 NO_CLIMB = 3
@@ -77,6 +80,7 @@ def _holds_and_start(args: argparse.Namespace, pose: int):
 def run(args: argparse.Namespace) -> int:
     from fws_planner.cli.parser import params_from_args
     from fws_planner.cli.plan import number, parse_pair
+    from fws_planner.cli.world import hold_contacts
     from fws_planner.planning.cache import FwCache
     from fws_planner.planning.gait import Footholds, climb_through_holds
 
@@ -92,15 +96,17 @@ def run(args: argparse.Namespace) -> int:
     foothold = number(args.foothold_spacing, "foothold-spacing", positive=True)
     spacing = number(args.spacing, "spacing", positive=True)
     start_body = parse_pair(args.start_body, "--start-body", "m") if args.start_body else None
-    params = params_from_args(args)
     holds, start = _holds_and_start(args, args.pose)
+    # no obstacle may cover a hold of --holds (without: the start stance's contacts)
+    params = (params_from_args(args) if holds is None else
+              params_from_args(args, lambda p: hold_contacts(p, holds)))
     cache = FwCache(capacity=128, directory=args.cache_dir)
     gait = climb_through_holds(params, climb, holds if holds is not None else Footholds(foothold),
                                start, depth=args.depth, spacing=spacing, cache=cache,
                                start_body=start_body, weight=args.weight, pose=args.pose,
                                progress=sys.stderr.isatty())
-    doc = {**gait.to_dict(), "params": params.to_dict(), "depth": args.depth,
-           "stats": json_safe(gait.stats)}
+    doc = {**gait.to_dict(), "params": params.to_dict(), "world": params.world_dict(),
+           "depth": args.depth, "stats": json_safe(gait.stats)}
 
     def draw(png: Path) -> None:
         if holds is None:
@@ -120,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"fws gait: no climb: {gait.reason}; wrote {wrote}", file=sys.stderr)
         return NO_CLIMB
     where = f"{len(holds)} holds" if holds is not None else f"footholds every {foothold:g} m"
-    emit(doc, args.out, f"gait {args.params}: climbed {gait.climbed:.3f} m in "
+    emit(doc, args.out, f"gait {args.params} ({world_caption(params)}): climbed "
+         f"{gait.climbed:.3f} m in "
          f"{len(gait.transfers)} transfers through {where} ({len(gait.stances)} stances, "
          f"{gait.stats['distinct_fws']} distinct FWs) in {gait.stats['seconds']:.2f} s",
          args.png, draw)

@@ -1,4 +1,8 @@
-"""``fws map``: build one force workspace, write its cells as JSON and a figure."""
+"""``fws map``: build one force workspace, write its cells as JSON and a figure.
+
+The JSON is :meth:`~fws_planner.core.tree.ForceWorkspace.to_dict` with the world it was
+built in (``"world"``: :meth:`~fws_planner.core.params.ClimberParams.world_dict`).
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ from fws_planner.cli.output import check_output
 from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.files import write_json
 from fws_planner.core.tree import build_force_workspace
+from fws_planner.viz.captions import world_caption
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -38,14 +43,15 @@ def run(args: argparse.Namespace) -> int:
     fw = build_force_workspace(model, depth=args.depth, test=args.test, merge=args.merge,
                                progress=True)
     c = fw.stats.count
-    print(f"FW {args.params} P={args.pose} depth={args.depth} test={args.test}: "
+    print(f"FW {args.params} P={args.pose} depth={args.depth} test={args.test} "
+          f"({world_caption(params)}): "
           f"{c['feasible']} feasible, {c['infeasible']} infeasible, {c['mixed']} mixed cells "
           f"in {fw.stats.seconds:.3f} s", file=sys.stderr)
     if c["feasible"] == 0:
         print("note: no feasible configuration in this stance at this resolution "
               "(an empty FW, not an error)", file=sys.stderr)
     if args.out:
-        write_json(args.out, fw.to_dict(space=args.space))
+        write_json(args.out, {**fw.to_dict(space=args.space), "world": params.world_dict()})
         print(f"wrote {args.out}", file=sys.stderr)
     if args.png:
         from fws_planner.viz.maps import save_map_figure

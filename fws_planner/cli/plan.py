@@ -1,7 +1,9 @@
 """``fws plan``: a path inside one force workspace, as JSON (and a figure).
 
 Start and goal are each a body position in ``world`` (``--start-body X,Y``; the left
-limb's elbow from ``--left-elbow``) or a configuration (``--start-q Q1,Q2``, rad).
+limb's elbow from ``--left-elbow``) or a configuration (``--start-q Q1,Q2``, rad). The
+JSON says which world the plan was made in (``"world"``); ``--obstacles`` are in the walls'
+frame, which for this one stance is the frame of the plan (left contact at the origin).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 from fws_planner.cli.output import check_output, emit
 from fws_planner.exceptions import InputError, ParameterError
 from fws_planner.planning.planner import DEFAULT_SPACING, WEIGHTS
+from fws_planner.viz.captions import world_caption
 
 if TYPE_CHECKING:
     import numpy as np
@@ -144,16 +147,19 @@ def run(args: argparse.Namespace) -> int:
         save_plan_figure(fw, path, png)
 
     emit(plan_document(fw, path), args.out,
-         f"plan {args.params} P={args.pose} depth={args.depth} {args.weight}: "
+         f"plan {args.params} P={args.pose} depth={args.depth} {args.weight} "
+         f"({world_caption(params)}): "
          f"{len(path.waypoints)} waypoints, {path.length_body:.3f} m of body travel, "
          f"min d*/W {path.min_d_star / W:.3f}, {cert}{note}", args.png, draw)
     return 0
 
 
 def plan_document(fw: ForceWorkspace, path: PlannedPath) -> dict[str, Any]:
-    """The JSON document of ``fws plan``."""
+    """The JSON document of ``fws plan``: the path, ``params``, ``world``, ``pose``,
+    ``depth``."""
     doc = path.to_dict()
     doc["stats"] = {**doc["stats"], "fw_seconds": fw.stats.seconds,
                     "fw_feasible_cells": fw.stats.count["feasible"]}
-    return {**doc, "params": fw.model.params.to_dict(), "pose": fw.model.pose,
-            "depth": fw.depth}
+    params = fw.model.params
+    return {**doc, "params": params.to_dict(), "world": params.world_dict(),
+            "pose": fw.model.pose, "depth": fw.depth}

@@ -8,6 +8,8 @@
 Keys: the non-dimensional ones of :mod:`fws_planner.design.measures` (i_nd, i_nd1..3, a_nd, b_nd,
 ab_nd, h_nd, mu_left, mu_right) and the dimensional ones of --set (W, a, b, L, h,
 mu_left, mu_right, mu, tau_max, tau_min; a torque key sets all three joints).
+``--obstacles`` (walls' frame) apply to every design; one covering a contact of any design
+point is refused before the work.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pathlib import Path
 
 from fws_planner.cli.output import check_output
 from fws_planner.exceptions import InputError
+from fws_planner.viz.captions import world_caption
 
 #: Largest number of values drawn as small multiples (more: a line chart).
 MAX_MULTIPLES = 12
@@ -75,6 +78,18 @@ def _check(args: argparse.Namespace, n_keys: int) -> None:
     check_output(args.png, "--png")
 
 
+def _check_designs(spec) -> None:
+    """Refuse an obstacle that covers a contact of any design point (each has its own L
+    and h), before the work."""
+    from fws_planner.cli.world import check_contacts, stance_contacts
+    from fws_planner.design.measures import apply_values
+
+    if spec.params.obstacles:
+        for values in spec.points():
+            p = apply_values(spec.params, values)
+            check_contacts(p, stance_contacts(p))
+
+
 def _summary(doc: dict) -> list[str]:
     keys = doc["varied"]
     head = "  ".join(f"{k:>10}" for k in keys)
@@ -116,6 +131,7 @@ def run(args: argparse.Namespace) -> int:
     spec = SweepSpec(params_from_args(args), varies, pose=args.pose, depth=args.depth,
                      elbow=args.elbow, resolution=args.resolution,
                      connectivity=args.connectivity, source=args.params)
+    _check_designs(spec)
     n = len(spec.points())
     # every point of the file checked before anything is said or written: a tampered file
     # is one line, exit 2, and left as it is
@@ -124,8 +140,8 @@ def run(args: argparse.Namespace) -> int:
     def log(msg: str) -> None:
         print(msg, file=sys.stderr)
 
-    log(f"sweep {args.params} P={args.pose} depth={args.depth}: {n} points over "
-        f"{', '.join(spec.keys)} ({args.executor})")
+    log(f"sweep {args.params} P={args.pose} depth={args.depth} ({world_caption(spec.params)}): "
+        f"{n} points over {', '.join(spec.keys)} ({args.executor})")
     try:
         result = run_sweep(spec, args.out, executor=args.executor, scheduler=args.scheduler,
                            workers=args.workers, resume=args.resume,

@@ -12,8 +12,10 @@ from fws_planner.cli import main
 
 COMMANDS = {
     "map": ["map", "--params", "table1", "--depth", "3", "--out"],
-    "plan": ["plan", "--params", "table2", "--depth", "5", "--start-body", "0.8,0.55",
-             "--goal-body", "0.85,0.0", "--out"],
+    # endpoints feasible with solid walls (the default world; at (0.85, 0.0) the right
+    # knee is in the right wall)
+    "plan": ["plan", "--params", "table2", "--depth", "5", "--start-body", "0.62,0.6",
+             "--goal-body", "0.85,0.35", "--out"],
     "gait": ["gait", "--params", "table3", "--climb", "0.2", "--depth", "5", "--out"],
     "sweep": ["sweep", "--params", "table1", "--vary", "i_nd=0.5", "--depth", "3",
               "--no-progress", "--out"],
