@@ -220,3 +220,36 @@ def test_the_markers_show_the_walls_and_the_obstacles(node, monkeypatch):
     assert len(scene.path) >= 2 and [n for n, _ in scene.obstacles] == ["ledge"]
     poly = shapely.Polygon(LEDGE.points)
     assert all(poly.distance(shapely.Point(p)) > 0 for p in scene.path)
+
+
+def test_a_climb_keeps_clear_of_an_obstacle_its_first_stance_cannot_reach(node, monkeypatch):
+    """The bump on the left wall is beyond the first stance's reach (its FW does not have
+    it), but the climb passes it: every stance of the climb, and the re-check, must see it
+    in its own frame."""
+    stance(node)
+    bump = Obstacle("bump", ((0.0, 0.42), (0.07, 0.44), (0.07, 0.50), (0.0, 0.52)))
+    node.on_obstacles(obstacles_to_msg((bump,)))
+    assert node.wait_active(timeout=60).model.params.obstacles == ()  # premise
+    got = []
+    real = services_mod.climb_path
+
+    def recording(*args, **kwargs):
+        got.append(real(*args, **kwargs))
+        return got[-1]
+    monkeypatch.setattr(services_mod, "climb_path", recording)
+    req = plan_request_to_msg(PlanRequest(Endpoint("world", *START_BODY),
+                                          Endpoint("world", 0.15, 0.6)))
+    resp = node.srv_plan_climb(req, GetPlan.Response())
+    assert len(resp.plan.poses) >= 2, node.lines[-3:]
+    assert not [s for s in node.lines if s.startswith("BUG")]
+    (cp, parts), = got
+    poly = shapely.Polygon(bump.points)
+    tops = []
+    for (first, last), (st, model) in zip(cp.segments(), parts):
+        qs = np.array([p.q for p in cp.points[first:last + 1]])
+        J1, X2, J3 = (np.stack(v, axis=-1) + [0.0, st.y_left] for v in model.points(qs))
+        for j1, x2, j3 in zip(J1, X2, J3):  # in world, by shapely
+            chain = shapely.LineString([(0.0, st.y_left), j1, x2, j3, (L, st.y_right)])
+            assert poly.distance(chain) > 0, (st, j1, x2, j3)
+        tops.append(float(np.max(np.concatenate([J1[:, 1], X2[:, 1], J3[:, 1]]))))
+    assert max(tops) > 0.42  # the climb does pass the bump's heights
