@@ -61,6 +61,22 @@ def samples(qs: np.ndarray) -> np.ndarray:
     return out
 
 
+def near_chains(params: ClimberParams, chains: np.ndarray) -> ClimberParams:
+    """``params`` with only the obstacles whose bounding box comes within
+    ``link_radius`` of the bounding box of every chain (C_L, C_R and the points ``chains``
+    (N, 3, 2) J1, X2, J3, m): the links are segments between those points, so no other
+    obstacle can touch them (the indices of the obstacles kept change; their names not).
+    """
+    pts = chains.reshape(-1, 2)
+    pts = np.vstack([pts[np.isfinite(pts).all(axis=1)], [[0.0, 0.0], [params.L, params.h]]])
+    r = params.link_radius
+    lo, hi = pts.min(axis=0) - r, pts.max(axis=0) + r
+    keep = tuple(o for o in params.obstacles
+                 if not (o.bounds[0] > hi[0] or o.bounds[2] < lo[0]
+                         or o.bounds[1] > hi[1] or o.bounds[3] < lo[1]))
+    return params if len(keep) == len(params.obstacles) else replace(params, obstacles=keep)
+
+
 def first_clash(model: Any, params: ClimberParams, qs: np.ndarray
                 ) -> tuple[int, str, np.ndarray] | None:
     """The first configuration of :func:`samples` of ``qs`` (rad) whose chain, by
@@ -69,8 +85,9 @@ def first_clash(model: Any, params: ClimberParams, qs: np.ndarray
     what it touches (``wall_left``, ``wall_right``, ``obstacle 'name'``,
     ``limb_contact``, ``no chain (out of reach)``) and its points (3, 2) J1, X2, J3 (m,
     stance frame); None when every sample is clear."""
-    for i, q in enumerate(samples(qs)):
-        pts = np.array([np.asarray(v, dtype=float) for v in model.points(q)])
+    chains = np.stack([np.stack(v, axis=-1) for v in model.points(samples(qs))], axis=1)
+    params = near_chains(params, chains)
+    for i, pts in enumerate(chains):  # (3, 2): J1, X2, J3
         if not np.isfinite(pts).all():
             return i, "no chain (out of reach)", pts
         code = binding_reference(pts[0], pts[1], pts[2], params)
