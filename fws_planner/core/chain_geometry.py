@@ -71,11 +71,39 @@ class Scene:
     bounds: np.ndarray       # (4,) xmin, ymin, xmax, ymax of all
     edge_boxes: np.ndarray   # (E, 4) bounding box of each edge
     triangle_boxes: np.ndarray  # (T, 4) bounding box of each triangle
+    #: the obstacles grown by the link radius (from inside: every point is within the
+    #: radius of an obstacle), as triangles and chords, for the collision proofs
+    grown_triangles: np.ndarray
+    grown_chords: np.ndarray
+
+
+def _grown(obstacles: tuple[Obstacle, ...], r: float) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles and chords of the obstacles grown by ``r`` (m), approximated from inside.
+
+    shapely's buffer puts its vertices on the true offset curve and joins them by chords
+    of the arcs, which lie inside the disk of radius r about the corner: every point of
+    the buffer is within r of the obstacle, so a link that must meet the buffer comes within
+    r of the obstacle (the radius is shrunk by a millionth against rounding)."""
+    if r == 0.0:
+        return (np.concatenate([o.triangles for o in obstacles]),
+                np.concatenate([o.chords for o in obstacles]))
+    import shapely
+
+    from fws_planner.core.obstacles import chords_of
+
+    tris, chords = [], []
+    for o in obstacles:
+        grown = shapely.Polygon(o.points).buffer(r * (1 - 1e-6), quad_segs=4)
+        t = shapely.constrained_delaunay_triangles(grown)
+        arr = np.array([np.asarray(g.exterior.coords)[:3] for g in t.geoms]).reshape(-1, 3, 2)
+        tris.append(arr)
+        chords.append(chords_of(arr))
+    return np.concatenate(tris), np.concatenate(chords)
 
 
 @functools.lru_cache(maxsize=64)
-def scene(obstacles: tuple[Obstacle, ...]) -> Scene:
-    """The :class:`Scene` of ``obstacles`` (built once per obstacle set)."""
+def scene(obstacles: tuple[Obstacle, ...], r: float = 0.0) -> Scene:
+    """The :class:`Scene` of ``obstacles`` for links of radius ``r`` (m), built once."""
     tris = np.concatenate([o.triangles for o in obstacles])
     edges = np.concatenate([o.edges for o in obstacles])
     chords = np.concatenate([o.chords for o in obstacles])
@@ -83,7 +111,9 @@ def scene(obstacles: tuple[Obstacle, ...]) -> Scene:
     e_own = np.concatenate([np.full(o.edges.shape[0], k) for k, o in enumerate(obstacles)])
     pts = edges.reshape(-1, 2)
     bounds = np.concatenate([pts.min(axis=0), pts.max(axis=0)])
-    return Scene(tris, edges, e_own, t_own, chords, bounds, geo.aabb(edges), geo.aabb(tris))
+    grown_tris, grown_chords = _grown(obstacles, float(r))
+    return Scene(tris, edges, e_own, t_own, chords, bounds, geo.aabb(edges), geo.aabb(tris),
+                 grown_tris, grown_chords)
 
 
 def binding(J1: np.ndarray, X2: np.ndarray, J3: np.ndarray, p: ClimberParams) -> np.ndarray:
@@ -186,7 +216,7 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
                  (corners[2], corners[3]), (corners[3], corners[4])]
         live = np.nonzero(~bad & ~undefined)[0]
         if p.obstacles and live.size:
-            sc = scene(p.obstacles)
+            sc = scene(p.obstacles, r)
             free = np.ones(live.size, dtype=bool)
             hit = np.zeros(live.size, dtype=bool)
             for A, B in links:
@@ -195,9 +225,10 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
                 free &= clear
                 near = np.nonzero(~clear & ~hit)[0]
                 if near.size:
-                    hit[near] |= geo.always_crosses_chords(a[near], b[near], sc.chords)
+                    hit[near] |= geo.always_crosses_chords(a[near], b[near],
+                                                           sc.grown_chords)
                     if b.shape[1] > 1:
-                        hit[near] |= _inside_some_triangle(b[near], sc.triangles)
+                        hit[near] |= _inside_some_triangle(b[near], sc.grown_triangles)
             label[live[~free]] = MIXED
             bad[live[hit]] = True
             live = live[~hit]
@@ -208,6 +239,10 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
                 (a, b), (c, d) = links[i], links[j]
                 free &= geo.hulls_clear(a[live], b[live], c[live], d[live], 2 * r)
                 hit |= geo.always_cross(a[live], b[live], c[live], d[live])
+                if r > 0.0:  # an end of one link always within 2 r of an end of the other
+                    for e in (a, b):
+                        for f in (c, d):
+                            hit |= geo.farthest_corner_distance(e[live], f[live]) <= 2 * r
             label[live[~free]] = MIXED
             bad[live[hit]] = True
     label[undefined & ~bad] = MIXED

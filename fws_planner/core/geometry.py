@@ -233,6 +233,13 @@ def hulls_clear(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
     return ok
 
 
+def farthest_corner_distance(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Largest distance (m) between a point of box A and a point of box B (corner sets
+    (M, k, 2)): distance is convex, so it is reached at a pair of corners."""
+    d = A[:, :, None, :] - B[:, None, :, :]
+    return np.sqrt((d * d).sum(axis=-1)).reshape(A.shape[0], -1).max(axis=1)
+
+
 def _orient_range(P: np.ndarray, Q: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Exact range of (Q - P) x (S - P) over P, Q, S ranging over the boxes with corner sets
     (M, k, 2) each (multilinear: extremes at corner triples; k = 1 for a fixed point)."""

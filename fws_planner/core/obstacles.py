@@ -51,7 +51,7 @@ def _triangulate(points: tuple[tuple[float, float], ...]) -> np.ndarray:
     return np.array(out, dtype=float).reshape(-1, 3, 2)
 
 
-def _chords(tris: np.ndarray) -> np.ndarray:
+def chords_of(tris: np.ndarray) -> np.ndarray:
     """Every edge of every triangle (C, 2, 2), each once: the polygon's edges and the
     diagonals of its triangulation, all inside the (closed) polygon."""
     e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]], axis=0)
@@ -115,7 +115,7 @@ crosses itself (self-intersection near (0.5, 0.5))
         p = np.asarray(pts, dtype=float)
         object.__setattr__(self, "triangles", tris)
         object.__setattr__(self, "edges", np.stack([p, np.roll(p, -1, axis=0)], axis=1))
-        object.__setattr__(self, "chords", _chords(tris))
+        object.__setattr__(self, "chords", chords_of(tris))
 
     def moved(self, dy: float) -> Obstacle:
         """The same polygon moved up by ``dy`` (m) (heights rounded to 1e-12 m, so that
