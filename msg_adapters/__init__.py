@@ -10,6 +10,8 @@ ROS message types. One module per interface:
 - :mod:`msg_adapters.trajectory` - ``~/joint_trajectory`` (trajectory_msgs/JointTrajectory)
 - :mod:`msg_adapters.grid` - FW rasters (nav_msgs/OccupancyGrid)
 - :mod:`msg_adapters.markers` - ``~/markers`` (visualization_msgs/MarkerArray)
+- :mod:`msg_adapters.holds` - ``~/holds`` (sensor_msgs/PointCloud2)
+- :mod:`msg_adapters.obstacles` - ``~/obstacles`` (visualization_msgs/MarkerArray)
 - :mod:`msg_adapters.diagnostics` - ``/diagnostics`` (diagnostic_msgs/DiagnosticArray)
 - :mod:`msg_adapters.status` - ``~/status`` (std_msgs/String)
 - :mod:`msg_adapters.stamps` - Time / Duration

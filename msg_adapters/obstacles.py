@@ -205,7 +205,7 @@ def obstacles_from_msg(msg: MarkerArray, plane_tolerance: float = 0.005
         try:
             ob = Obstacle(name, tuple((float(x), float(y)) for x, y in xy))
         except ParameterError as exc:
-            raise InputError(f"obstacle {name!r} (marker {k}) refused: {exc.reason}") from None
+            raise InputError(f"obstacle {name!r} (marker {k}): {exc.reason}") from None
         vertices += len(ob.points)
         if vertices > MAX_VERTICES:
             raise InputError(f"obstacles: more than the limit of {MAX_VERTICES} vertices in "
