@@ -8,8 +8,10 @@
   (``feasible_fraction`` or ``vertical_reach``) over the two parameters, with the table1
   design marked.
 * :func:`plot_measure_line` - for one key with many values, the measure against it.
-* :func:`demo` - Figure 9 itself: table1, pose 1, both limbs elbow-down, i_nd = 0.411,
-  0.499, 0.587, 0.675.
+* :func:`figure9`, :func:`demo` - Figure 9 itself: table1, pose 1, both limbs
+  elbow-down, i_nd = 0.411, 0.499, 0.587, 0.675, in the paper's world (walls not solid)
+  (the demo of :mod:`fws_planner.viz.world_figures` draws the same designs with solid
+  walls).
 
 Example
 -------
@@ -22,6 +24,7 @@ Example
 
 from __future__ import annotations
 
+import textwrap
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -40,6 +43,7 @@ from fws_planner.core.tree import build_force_workspace
 from fws_planner.design import measures as design
 from fws_planner.design.measures import CHART_MEASURES
 from fws_planner.viz import palette
+from fws_planner.viz.captions import world_caption
 from fws_planner.viz.figure_file import save_figure
 from fws_planner.viz.maps import legend_handles, plot_body_space
 
@@ -89,7 +93,8 @@ def plot_small_multiples(fws: Sequence[ForceWorkspace], titles: Sequence[str], p
 
     With ``brackets`` ((value of ``key``, proven feasible area, upper bound) per design,
     m^2) a strip below the panels draws each design's feasible area as its bracket: the
-    proven area and, as an error bar, up to proven + unresolved.
+    proven area and, as an error bar, up to proven + unresolved. The title ends with the
+    world of the designs (:func:`~fws_planner.viz.captions.world_caption`).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -97,7 +102,8 @@ def plot_small_multiples(fws: Sequence[ForceWorkspace], titles: Sequence[str], p
     ncols = ncols or (n if n <= 4 else int(np.ceil(np.sqrt(n))))
     nrows = int(np.ceil(n / ncols))
     extra = 1.9 if brackets else 0.0
-    fig = plt.figure(figsize=(2.7 * ncols, 3.5 * nrows + 0.7 + extra))
+    width, height = 2.7 * max(ncols, 2), 3.5 * nrows + 0.7 + extra
+    fig = plt.figure(figsize=(width, height))
     ratios = [3.5] * nrows + ([extra] if brackets else [])
     gs = fig.add_gridspec(len(ratios), ncols, height_ratios=ratios)
     axes = [fig.add_subplot(gs[i // ncols, i % ncols]) for i in range(nrows * ncols)]
@@ -112,10 +118,16 @@ def plot_small_multiples(fws: Sequence[ForceWorkspace], titles: Sequence[str], p
         ax.axis("off")
     if brackets:
         plot_area_brackets(fig.add_subplot(gs[nrows, :]), brackets, key or "design")
-    fig.legend(handles=legend_handles(), loc="lower center", ncol=4, frameon=False, fontsize=8)
-    if suptitle:
-        fig.suptitle(suptitle, fontsize=10)
-    fig.tight_layout(rect=(0, 0.06 if brackets else 0.09, 1, 0.95 if suptitle else 1))
+    handles = legend_handles(fws)
+    ncol = 4 if width >= 8 else 3
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, frameon=False, fontsize=8)
+    world = world_caption(fws[0].model.params) if fws else ""
+    text = f"{suptitle} ({world})" if suptitle else world
+    lines = textwrap.wrap(text, int(width * 11))  # about 11 characters per inch at 10 pt
+    fig.suptitle("\n".join(lines), fontsize=10)
+    rows = -(-len(handles) // ncol)  # legend rows, 0.2 in each
+    fig.tight_layout(rect=(0, (0.2 * rows + 0.15) / height, 1,
+                           1 - (0.2 * len(lines) + 0.1) / height))
     save_figure(fig, path, dpi=130)
     return path
 
@@ -357,19 +369,17 @@ def plot_bracket_by_depth(rows: Sequence[Mapping[str, Any]], path: str | Path) -
     return path
 
 
-def demo(out_dir: Path) -> list[str]:
-    """Figure 9 of the paper: table1, P = 1, both elbows down, i_nd = 0.411 ... 0.675.
-
-    Writes ``out_dir/fig9_i_nd.png`` and returns lines to print (area and obstacles per
-    design).
+def figure9(base: ClimberParams, out_dir: Path, suffix: str = "",
+            what: str = "paper, Figure 9", depth: int = 7) -> list[str]:
+    """The designs of Figure 9 (``base`` with i_nd = 0.411 ... 0.675, P = 1, both elbows
+    down) as small multiples in ``out_dir/fig9_i_nd<suffix>.png``, titled with ``what``
+    and the world of ``base``; returns lines to print (area and obstacles per design).
     """
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
-    base = ClimberParams.from_name("table1")
-    depth = 7
     fws = build_designs(base, "i_nd", FIG9_I_ND, pose=1, depth=depth)
-    lines = [f"Figure 9: table1 (a_nd = b_nd = 0.5, h = 0), P = 1, left elbow down, "
-             f"depth {depth}"]
+    lines = [f"Figure 9 ({world_caption(base)}): table1 (a_nd = b_nd = 0.5, h = 0), P = 1, "
+             f"left elbow down, depth {depth}"]
     titles = []
     brackets = []
     for v, fw in zip(FIG9_I_ND, fws):
@@ -382,8 +392,19 @@ def demo(out_dir: Path) -> list[str]:
                      f"{m.feasible_fraction:.1%} of the lens), vertical reach "
                      f"{m.vertical_reach:.3f} m; obstacles (cm^2): {obst or 'none'}")
     path = plot_small_multiples(
-        fws, titles, out_dir / "fig9_i_nd.png", elbow="down",
-        suptitle="FW in body space as the torque limits grow (paper, Figure 9)",
+        fws, titles, out_dir / f"fig9_i_nd{suffix}.png", elbow="down",
+        suptitle=f"FW in body space as the torque limits grow ({what})",
         brackets=brackets, key="i_nd")
     lines.append(f"wrote {path} in {time.perf_counter() - t0:.1f} s")
     return lines
+
+
+def demo(out_dir: Path) -> list[str]:
+    """Figure 9 of the paper in the paper's world (walls not solid): table1, P = 1, both
+    elbows down, i_nd = 0.411 ... 0.675.
+
+    Writes ``out_dir/fig9_i_nd.png`` and returns lines to print (area and obstacles per
+    design); the same designs with solid walls are
+    :func:`fws_planner.viz.world_figures.demo`'s.
+    """
+    return figure9(ClimberParams.from_name("table1").paper_world(), out_dir)

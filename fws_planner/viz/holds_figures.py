@@ -4,7 +4,8 @@
 coloured by its coefficient (:data:`fws_planner.viz.palette.HOLD_FRICTION`, slippery red
 to grippy green; the holds stood on are larger, edged in black and named by the limb
 placed there), the feasible body region of each stance, the transfer regions, the body
-path, the transfer points and the robot at the start and the end. A climb that does not
+path, the transfer points, the robot at the start and the end, and the world: solid walls
+hatched (or the paper's walls as lines) and the obstacles at their heights. A climb that does not
 reach its height is drawn the same way, with the reason in the title.
 :func:`holds_demo` plans the climb of ``config/holds_example.yaml`` and writes the figure
 and the JSON (for the package demo).
@@ -37,8 +38,9 @@ from matplotlib.patches import Patch, Rectangle
 
 from fws_planner.planning.stance_raster import feasible_at
 from fws_planner.viz import palette
+from fws_planner.viz.captions import world_caption
 from fws_planner.viz.figure_file import save_figure
-from fws_planner.viz.maps import draw_robot, draw_walls
+from fws_planner.viz.maps import draw_obstacles, draw_robot, draw_walls, world_handles
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -128,7 +130,8 @@ def save_holds_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
                        np.arange(y_lo, y_hi, resolution))
     fig, ax = plt.subplots(figsize=(6.0, max(6.0, 2.4 * (y_hi - y_lo))))
     _regions(ax, gait, X, Y)
-    draw_walls(ax, gait.stances[0].model(params), y_lo, y_hi)
+    draw_walls(ax, params, y_lo, y_hi)
+    draw_obstacles(ax, params.obstacles)  # walls' frame: the heights of the holds
     for seg in gait.segments:
         ax.plot(seg.path.bodies[:, 0], seg.path.bodies[:, 1], "-", color="k", lw=1.6)
     for t in gait.transfers:
@@ -153,6 +156,7 @@ def save_holds_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
                  f"climbed {gait.climbed:.2f} m")
     else:
         title = "\n".join(textwrap.wrap(f"no climb: {gait.reason}", 60))
+    title += f"\n({world_caption(params)})"
     ax.set_title(title, fontsize=9)
     handles = [Patch(facecolor=colour, alpha=alpha, label=label) for colour, alpha, label in
                (("#bbbbbb", 0.5, "feasible, one stance each"),
@@ -165,7 +169,8 @@ def save_holds_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
              ("other hold", {"marker": "o", "color": "#bbbbbb", "mec": "#777777", "ls": "",
                              "ms": 6}))
     handles += [Line2D([], [], label=label, **style) for label, style in marks]
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=2,
+    handles += world_handles(params)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2,
               fontsize=8, frameon=False)
     fig.tight_layout()
     save_figure(fig, png, dpi=120)
@@ -201,12 +206,13 @@ def holds_demo(out_dir: str | Path, cache: FwCache | None = None) -> list[str]:
     gait = climb_through_holds(params, EXAMPLE_CLIMB, holds, depth=7, cache=cache)
     dt = time.perf_counter() - t0
     fig = save_holds_figure(params, gait, out_dir / "fig16_holds.png")
-    doc = {**gait.to_dict(), "params": params.to_dict(), "stats": json_safe(gait.stats)}
+    doc = {**gait.to_dict(), "params": params.to_dict(), "world": params.world_dict(),
+           "stats": json_safe(gait.stats)}
     (out_dir / "holds_gait.json").write_text(json.dumps(doc))
     sg = gait.stats["stance_graph"]
     mus = sorted({round(s.mu_left, 3) for s in gait.stances}
                  | {round(s.mu_right, 3) for s in gait.stances})
-    return [f"Table 3 through {len(holds)} holds ({EXAMPLE_HOLDS}): "
+    return [f"Table 3 through {len(holds)} holds ({EXAMPLE_HOLDS}, {world_caption(params)}): "
             f"{'climbed' if gait.reached else 'no climb, reached'} {gait.climbed:.2f} m in "
             f"{len(gait.transfers)} transfers on holds of mu {mus}, stance graph "
             f"{sg['stances']} stances ({sg['stances_refined']} refined), "

@@ -8,7 +8,10 @@
 * :func:`save_gait_figure` - a climb: the feasible body regions of the successive stances,
   the transfer regions shaded, transfer points, footholds and the body path (Figure 15).
 
-:func:`demo` writes all of them with the plan and gait JSON for ``make demo``.
+Every figure draws the world it was planned in: solid walls hatched (the source paper's
+walls, which links may pass through, as lines), obstacles at their place, and the world in
+the title. :func:`demo` writes all of them with the plan and gait JSON for ``make demo``:
+the paper's figures in the paper's world, Figure 15's climb also with solid walls.
 
 Example (not run as a doctest: drawing takes a second or two)::
 
@@ -25,7 +28,6 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 import matplotlib
@@ -38,18 +40,19 @@ from matplotlib.patches import Patch
 
 from fws_planner.planning.gait import left_elbow_up
 from fws_planner.viz import palette
+from fws_planner.viz.captions import world_caption
 from fws_planner.viz.figure_file import save_figure
 from fws_planner.viz.maps import (
+    draw_obstacles,
     draw_robot,
     draw_walls,
     legend_handles,
     plot_body_space,
     plot_joint_space,
+    world_handles,
 )
 
 if TYPE_CHECKING:
-    from matplotlib.axes import Axes
-
     from fws_planner.core.params import ClimberParams
     from fws_planner.core.tree import ForceWorkspace
     from fws_planner.planning.gait import GaitPlan
@@ -66,9 +69,10 @@ DEMO_B = (0.75, -0.10)
 
 
 def _draw_body_path(ax, fw, path, colour: str, label: str | None,
-                    sheet: str = "down") -> None:
+                    sheet: str = "down", ends: tuple[str, str] = ("A", "B")) -> None:
     """The body path on the ``sheet`` (left elbow ``down`` or ``up``) map: solid where the
-    path is on that sheet, dotted where it is on the other one."""
+    path is on that sheet, dotted where it is on the other one; its start and end named
+    ``ends``."""
     body = path.bodies
     on = left_elbow_up(fw.model, path.qs) == (sheet == "up")
     # extend each run by one point so the solid pieces join the dotted ones
@@ -79,15 +83,17 @@ def _draw_body_path(ax, fw, path, colour: str, label: str | None,
     ax.plot(body[:, 0], np.where(off, body[:, 1], np.nan), ":", color=colour, lw=1.4)
     ax.plot(*body[0], "o", color="w", mec="k", ms=9, zorder=6)
     ax.plot(*body[-1], "s", color="w", mec="k", ms=9, zorder=6)
-    ax.annotate("A", body[0], xytext=(7, 6), textcoords="offset points", weight="bold")
-    ax.annotate("B", body[-1], xytext=(7, -13), textcoords="offset points", weight="bold")
+    ax.annotate(ends[0], body[0], xytext=(7, 6), textcoords="offset points", weight="bold")
+    ax.annotate(ends[1], body[-1], xytext=(7, -13), textcoords="offset points", weight="bold")
 
 
 def save_path_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
                      title: str | None = None,
-                     others: dict[str, PlannedPath] | None = None) -> Path:
+                     others: dict[str, PlannedPath] | None = None,
+                     ends: tuple[str, str] = ("A", "B")) -> Path:
     """Figures 10 / 12: ``path`` on the FW in body space (both sheets of the left limb's
-    elbow) and in joint space; ``others`` (name -> path) are drawn thin for comparison."""
+    elbow) and in joint space; ``others`` (name -> path) are drawn thin for comparison;
+    the start and end are named ``ends``. The title ends with the FW's world."""
     png = Path(png)
     png.parent.mkdir(parents=True, exist_ok=True)
     W = fw.model.force_scale
@@ -102,7 +108,7 @@ def save_path_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
                     alpha=0.7, label=f"{name} ({other.length_body:.2f} m)")
         _draw_body_path(ax, fw, path, colour,
                         f"{path.weight} path, {path.length_body:.2f} m, min d*/W "
-                        f"{path.min_d_star / W:.3f}", sheet)
+                        f"{path.min_d_star / W:.3f}", sheet, ends)
         ax.set_ylim(-0.5 * (p.a + p.b), 1.0 * (p.a + p.b))
     axes[0].legend(loc="lower left", fontsize=8)
     ax_j = axes[2]
@@ -112,10 +118,10 @@ def save_path_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
     ax_j.plot(path.qs[:, 0], path.qs[:, 1], "-", color=colour, lw=2.2)
     ax_j.plot(*path.qs[0], "o", color="w", mec="k", ms=9)
     ax_j.plot(*path.qs[-1], "s", color="w", mec="k", ms=9)
-    fig.suptitle(title or f"{path.weight}-weighted path (P = {fw.model.pose}, depth "
-                 f"{fw.depth})")
-    fig.legend(handles=legend_handles(), loc="lower center", ncol=4, frameon=False)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+    title = title or f"{path.weight}-weighted path (P = {fw.model.pose}, depth {fw.depth})"
+    fig.suptitle(f"{title} ({world_caption(p)})")
+    fig.legend(handles=legend_handles([fw]), loc="lower center", ncol=5, frameon=False)
+    fig.tight_layout(rect=(0, 0.1, 1, 0.95))
     save_figure(fig, png, dpi=110)
     return png
 
@@ -155,13 +161,15 @@ def _profiles(axes, fw, path) -> None:
 
 def save_profile_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path,
                         title: str | None = None) -> Path:
-    """Figures 11 / 13: torques (N m), friction ratios and d*/W along ``path``."""
+    """Figures 11 / 13: torques (N m), friction ratios and d*/W along ``path``; the title
+    ends with the FW's world."""
     png = Path(png)
     png.parent.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
     _profiles(axes, fw, path)
-    fig.suptitle(title or f"along the {path.weight} path ({path.length_body:.2f} m)")
-    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    title = title or f"along the {path.weight} path ({path.length_body:.2f} m)"
+    fig.suptitle(f"{title}\n({world_caption(fw.model.params)})", fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     save_figure(fig, png, dpi=120)
     return png
 
@@ -188,8 +196,9 @@ def save_plan_figure(fw: ForceWorkspace, path: PlannedPath, png: str | Path) -> 
     _profiles(axes, fw, path)
     for ax in axes:
         ax.title.set_fontsize(8)
-    fig.suptitle(f"{path.weight}-weighted plan, P = {fw.model.pose}, depth {fw.depth}")
-    fig.legend(handles=legend_handles(), loc="lower left", ncol=2, frameon=False)
+    fig.suptitle(f"{path.weight}-weighted plan, P = {fw.model.pose}, depth {fw.depth} "
+                 f"({world_caption(fw.model.params)})")
+    fig.legend(handles=legend_handles([fw]), loc="lower left", ncol=2, frameon=False)
     fig.tight_layout(rect=(0, 0.05, 1, 0.96))
     save_figure(fig, png, dpi=110)
     return png
@@ -247,7 +256,8 @@ def save_gait_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
         grid = binary_closing(binary_dilation(grid, iterations=1), iterations=1)
         ax.contourf(X, Y, grid.astype(float), levels=[0.5, 1.5], colors=["#404040"],
                     alpha=0.45)
-    draw_walls_world(ax, params, y_lo, y_hi)
+    draw_walls(ax, params, y_lo, y_hi)
+    draw_obstacles(ax, params.obstacles)
     for seg in gait.segments:
         b = seg.path.bodies
         ax.plot(b[:, 0], b[:, 1], "-", color="k", lw=1.8)
@@ -271,7 +281,8 @@ def save_gait_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
     ax.set_aspect("equal")
     ax.set_xlabel("X (m)")
     ax.set_ylabel("Y (m)")
-    ax.set_title(f"gait: {len(gait.stances)} stances, climbed {gait.climbed:.2f} m")
+    ax.set_title(f"gait: {len(gait.stances)} stances, climbed {gait.climbed:.2f} m\n"
+                 f"({world_caption(params)})", fontsize=10)
     handles = [
         Patch(facecolor="#bbbbbb", alpha=0.5, label="feasible, one stance each"),
         Patch(facecolor="#404040", alpha=0.6, label="transfer region"),
@@ -279,17 +290,13 @@ def save_gait_figure(params: ClimberParams, gait: GaitPlan, png: str | Path,
                label="transfer point"),
         Line2D([], [], color="k", lw=1.8, label="body path"),
         Line2D([], [], marker="o", color=palette.FOOTHOLD, mec="k", ls="", label="foothold"),
+        *world_handles(params),
     ]
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2,
               fontsize=8, frameon=False)
     fig.tight_layout()
     save_figure(fig, png, dpi=120)
     return png
-
-
-def draw_walls_world(ax: Axes, params: ClimberParams, y_lo: float, y_hi: float) -> None:
-    """The two walls in ``world`` (x = 0 and x = L) from y_lo to y_hi (m)."""
-    draw_walls(ax, SimpleNamespace(params=params), y_lo, y_hi)
 
 
 # --------------------------------------------------------------------------- demo
@@ -318,8 +325,7 @@ def plan_figures(fw: ForceWorkspace, a: np.ndarray, b: np.ndarray,
             title=f"Figure {fig_prof}: torques and contact force ratios along the {weight} "
                   "path"))
     for weight, path in paths.items():
-        doc = {**path.to_dict(), "params": fw.model.params.to_dict(), "pose": fw.model.pose}
-        (out_dir / f"plan_{weight}.json").write_text(json.dumps(doc))
+        (out_dir / f"plan_{weight}.json").write_text(json.dumps(plan_json(fw, path)))
         lines.append(f"Table 2, A {DEMO_A} -> B {DEMO_B}, {weight} weight: "
                      f"{path.length_body:.2f} m of body travel, min d*/W "
                      f"{path.min_d_star / W:.3f}, cost under its weight {path.cost:.4g} m, "
@@ -329,19 +335,46 @@ def plan_figures(fw: ForceWorkspace, a: np.ndarray, b: np.ndarray,
     return files, lines
 
 
+def plan_json(fw: ForceWorkspace, path: PlannedPath) -> dict:
+    """A demo plan's JSON: the path, ``params``, ``world`` and ``pose``."""
+    params = fw.model.params
+    return {**path.to_dict(), "params": params.to_dict(), "world": params.world_dict(),
+            "pose": fw.model.pose}
+
+
+def gait_demo(params: ClimberParams, out_dir: Path, suffix: str, cache) -> tuple[Path, str]:
+    """Figure 15: the 2 m climb of ``params`` over generated footholds, written to
+    ``fig15_gait<suffix>.png`` and ``gait<suffix>.json``; (figure, line to print)."""
+    from fws_planner.planning.gait import plan_climb
+
+    t0 = time.perf_counter()
+    gait = plan_climb(params, 2.0, depth=7, cache=cache)
+    dt = time.perf_counter() - t0
+    fig = save_gait_figure(params, gait, out_dir / f"fig15_gait{suffix}.png")
+    (out_dir / f"gait{suffix}.json").write_text(json.dumps({
+        **gait.to_dict(), "params": params.to_dict(), "world": params.world_dict(),
+        "stats": gait.stats}))
+    return fig, (f"Table 3 gait ({world_caption(params)}): climbed {gait.climbed:.2f} m in "
+                 f"{len(gait.transfers)} pull-ups ({len(gait.stances)} stances, "
+                 f"{gait.stats['distinct_fws']} distinct FWs, {gait.stats['fw_builds']} "
+                 f"built), min transfer d*/W {gait.stats['min_transfer_d_star'] / params.W:.2f}"
+                 f", {dt:.2f} s")
+
+
 def demo(out_dir: Path) -> list[str]:
-    """Write Figures 10-13 (Table 2) and 15 (Table 3) and the plan / gait JSON."""
+    """Write Figures 10-13 (Table 2) and 15 (Table 3) in the paper's world (walls not
+    solid) with the plan / gait JSON, Figure 15's climb with solid walls
+    (``fig15_gait_solid.png``), and the climb through holds (solid walls)."""
     from fws_planner.core.climber import PlanarClimber
     from fws_planner.core.params import ClimberParams
     from fws_planner.planning.cache import FwCache
-    from fws_planner.planning.gait import plan_climb
     from fws_planner.planning.planner import resolve_body
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     lines = []
     cache = FwCache(capacity=32)
-    p2 = ClimberParams.from_name("table2")
+    p2 = ClimberParams.from_name("table2").paper_world()  # the paper's A -> B
     fw, _ = cache.get_or_build(PlanarClimber(p2, pose=1), 7)
     a, b = resolve_body(fw, DEMO_A), resolve_body(fw, DEMO_B)
     from fws_planner.planning.graph import components, search_graph
@@ -349,25 +382,19 @@ def demo(out_dir: Path) -> list[str]:
     t0 = time.perf_counter()
     graph = search_graph(fw)
     components(fw)
-    lines.append(f"Table 2 FW (depth 7) {fw.stats.seconds:.2f} s, search graph "
-                 f"{graph.number_of_nodes()} cells / {graph.number_of_edges()} edges "
-                 f"{(time.perf_counter() - t0) * 1e3:.0f} ms")
+    lines.append(f"Table 2 FW (depth 7, {world_caption(p2)}) {fw.stats.seconds:.2f} s, "
+                 f"search graph {graph.number_of_nodes()} cells / {graph.number_of_edges()} "
+                 f"edges {(time.perf_counter() - t0) * 1e3:.0f} ms")
     files, more = plan_figures(fw, a, b, out_dir)
     lines += more
     p3 = ClimberParams.from_name("table3")
-    t0 = time.perf_counter()
-    gait = plan_climb(p3, 2.0, depth=7, cache=cache)
-    dt = time.perf_counter() - t0
-    files.append(save_gait_figure(p3, gait, out_dir / "fig15_gait.png"))
-    (out_dir / "gait.json").write_text(json.dumps({**gait.to_dict(), "params": p3.to_dict(),
-                                                   "stats": gait.stats}))
-    lines.append(f"Table 3 gait: climbed {gait.climbed:.2f} m in {len(gait.transfers)} "
-                 f"pull-ups ({len(gait.stances)} stances, {gait.stats['distinct_fws']} "
-                 f"distinct FWs, {gait.stats['fw_builds']} built), min transfer d*/W "
-                 f"{gait.stats['min_transfer_d_star'] / p3.W:.2f}, {dt:.2f} s")
+    for params, suffix in ((p3.paper_world(), ""), (p3, "_solid")):
+        fig, line = gait_demo(params, out_dir, suffix, cache)
+        files.append(fig)
+        lines.append(line)
     lines.append("  wrote " + ", ".join(str(f) for f in files))
     lines.append(f"  wrote {out_dir / 'plan_distance.json'}, {out_dir / 'plan_margin.json'}, "
-                 f"{out_dir / 'gait.json'}")
+                 f"{out_dir / 'gait.json'}, {out_dir / 'gait_solid.json'}")
     from fws_planner.viz.holds_figures import holds_demo
 
     lines += holds_demo(out_dir, cache)
