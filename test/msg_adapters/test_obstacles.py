@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 import shapely
 from geometry_msgs.msg import Point
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -179,3 +181,51 @@ def test_more_than_the_vertex_limit_is_refused_before_any_polygon_is_built():
     # a flood of points in one marker is refused by its count alone
     flood = strip("flood", [(0.1, 0.1)] * (3 * MAX_VERTICES))
     assert "points in all, more than the limit" in refused(array(flood))
+
+
+@st.composite
+def star_polygons(draw):
+    """A simple polygon: vertices at increasing angles round a centre, random radii (m)."""
+    n = draw(st.integers(3, 12))
+    angles = np.sort(draw(st.lists(st.floats(0.0, 2 * math.pi, exclude_max=True), min_size=n,
+                                   max_size=n, unique=True)))
+    assume(np.min(np.diff(np.append(angles, angles[0] + 2 * math.pi))) > 0.05)
+    radii = draw(st.lists(st.floats(0.01, 0.2), min_size=n, max_size=n))
+    cx, cz = draw(st.floats(-1.0, 1.0)), draw(st.floats(-1.0, 3.0))
+    pts = tuple((cx + r * math.cos(a), cz + r * math.sin(a)) for a, r in zip(angles, radii))
+    assume(shapely.Polygon(pts).is_valid and shapely.Polygon(pts).area > 1e-6)
+    return pts
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(star_polygons(), min_size=0, max_size=4))
+def test_random_polygons_round_trip_exactly(polys):
+    obs = tuple(Obstacle(f"o{k}", pts) for k, pts in enumerate(polys))
+    back = obstacles_from_msg(obstacles_to_msg(obs), TOL)
+    assert [(o.name, o.points) for o in back] == [(o.name, o.points) for o in obs]
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["a", "b", "", "world"]),
+                          st.sampled_from([Marker.LINE_STRIP, Marker.LINE_LIST, Marker.POINTS]),
+                          st.sampled_from([Marker.ADD, Marker.DELETE, Marker.DELETEALL]),
+                          st.sampled_from(["world", "", "map"]),
+                          st.lists(st.tuples(st.floats(allow_nan=True, allow_infinity=True),
+                                             st.floats(-0.01, 0.01),
+                                             st.floats(allow_nan=True, allow_infinity=True)),
+                                   max_size=8)),
+                max_size=5))
+def test_any_marker_array_is_read_or_refused_with_one_line(items):
+    msg = array(*(strip(ns, [(x, z) for x, _y, z in pts], frame=frame, kind=kind,
+                        action=action) for ns, kind, action, frame, pts in items))
+    for m, (*_, pts) in zip(msg.markers, items):
+        for p, (_x, y, _z) in zip(m.points, pts):
+            p.y = float(y)
+    try:
+        obs = obstacles_from_msg(msg, TOL)
+    except InputError as exc:
+        assert "\n" not in str(exc)
+        return
+    for o in obs:  # what is read is a valid polygon on the plane, finite and named
+        assert o.name and shapely.Polygon(o.points).is_valid
+        assert np.isfinite(np.asarray(o.points)).all()
