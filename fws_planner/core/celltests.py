@@ -71,6 +71,10 @@ from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED, geometry_ok
 from fws_planner.core.rowbounds import label as _label
 from fws_planner.core.rowbounds import stencil, sub_boxes
 
+#: Geometric label not known yet (the ``geometry`` arrays of :func:`classify` and
+#: :func:`refine`).
+UNKNOWN = -1
+
 if TYPE_CHECKING:
     from fws_planner.core.robot import RobotModel
 
@@ -186,9 +190,9 @@ def classify(model: RobotModel, lo: np.ndarray, hi: np.ndarray, test: str = "def
     Parameters
     ----------
     geometry : numpy.ndarray, optional
-        int8 (M,), read and written in place: on entry FEASIBLE marks boxes known to be
-        geometrically clear (a box that contains them was proven clear), whose geometric
-        test is skipped; on return every box the geometric test looked at holds its label.
+        int8 (M,), read and written in place: the label of the geometric test where it is
+        known already (a box inside one proven clear is clear), :data:`UNKNOWN` where not;
+        only the unknown ones are tested, and on return hold their label.
 
     Returns
     -------
@@ -204,12 +208,14 @@ def classify(model: RobotModel, lo: np.ndarray, hi: np.ndarray, test: str = "def
     # geometry after reach, before force; on partly reachable boxes too (its enclosures
     # hold at every reachable configuration of a box, like the rows')
     look = (lab != INFEASIBLE) & (joint != INFEASIBLE)
-    if geometry is not None:
-        look &= geometry != FEASIBLE
     if look.any():
-        geom = geometry_test(model, lo[look], hi[look])
-        if geometry is not None:
-            geometry[look] = geom
+        if geometry is None:
+            geom = geometry_test(model, lo[look], hi[look])
+        else:
+            unknown = look & (geometry == UNKNOWN)
+            if unknown.any():
+                geometry[unknown] = geometry_test(model, lo[unknown], hi[unknown])
+            geom = geometry[look]
         joint[look] = np.where(geom == INFEASIBLE, INFEASIBLE,
                                np.where((geom == MIXED) | (joint[look] == MIXED), MIXED,
                                         FEASIBLE))
@@ -239,16 +245,22 @@ def classify(model: RobotModel, lo: np.ndarray, hi: np.ndarray, test: str = "def
 
 
 def stencil_feasible(model: RobotModel, lo: np.ndarray, hi: np.ndarray,
-                     clear: np.ndarray | None = None) -> np.ndarray:
+                     geometry: np.ndarray | None = None) -> np.ndarray:
     """Pointwise feasibility (reach, joint ranges, geometry, d* > 0) at the 3^n stencil points
-    of each box (:func:`~fws_planner.core.rowbounds.stencil`): (M, 3^n) bool. Boxes marked
-    in ``clear`` (M,) are known geometrically clear: their points skip the geometric test."""
+    of each box (:func:`~fws_planner.core.rowbounds.stencil`): (M, 3^n) bool.
+
+    ``geometry`` (M,): the boxes' geometric labels where known (as in :func:`classify`);
+    the points of a box proven clear skip the pointwise geometric test, those of a box
+    proven to collide are infeasible without any test."""
     pts = stencil(lo, hi)
     with np.errstate(invalid="ignore", divide="ignore"):
-        if clear is None or not clear.any():
+        if geometry is None:
             return margin.feasible(model, pts)
-        out = margin.feasible(model, pts, geometry=False)
-        rest = np.nonzero(~clear)[0]
+        out = np.zeros(pts.shape[:-1], dtype=bool)
+        live = np.nonzero(geometry != INFEASIBLE)[0]
+        if live.size:
+            out[live] = margin.feasible(model, pts[live], geometry=False)
+        rest = np.nonzero((geometry != INFEASIBLE) & (geometry != FEASIBLE))[0]
         if rest.size:
             out[rest] &= geometry_ok(model, pts[rest])
         return out
@@ -265,8 +277,10 @@ def refine(model: RobotModel, lo: np.ndarray, hi: np.ndarray, levels: int,
     feasible and an infeasible configuration among the stencil points of its sub-boxes,
     or proven sub-boxes of both labels. Sub-boxes still mixed after ``levels`` levels
     leave their box mixed. The sub-boxes are only bounds: the tree keeps its leaves.
-    ``geometry`` (int8 (M,), optional): FEASIBLE where a box is known geometrically clear,
-    so that neither its sub-boxes nor their stencil points are tested again.
+    ``geometry`` (int8 (M,), optional): the boxes' geometric labels where known
+    (:data:`UNKNOWN` where not). Each level's sub-boxes get theirs before their stencil
+    points are looked at (a part of a clear box is clear; the others are tested), so that
+    only the points of sub-boxes the geometry leaves mixed are tested one by one.
 
     Returns
     -------
@@ -280,14 +294,18 @@ def refine(model: RobotModel, lo: np.ndarray, hi: np.ndarray, levels: int,
     proven[:] = MIXED
     owner = np.arange(M)
     s_lo, s_hi = lo, hi
-    geom = np.full(M, MIXED, dtype=np.int8) if geometry is None else geometry.copy()
+    geom = np.full(M, UNKNOWN, dtype=np.int8) if geometry is None else geometry.copy()
     evaluations = 0
     for level in range(levels + 1):
         if level:
             s_lo, s_hi = sub_boxes(s_lo, s_hi, 2)
             owner = np.repeat(owner, 1 << n)
-            geom = np.repeat(geom, 1 << n)    # a part of a clear box is clear
-        ok = stencil_feasible(model, s_lo, s_hi, clear=geom == FEASIBLE)
+            # a part of a clear box is clear; a part of any other box is tested
+            geom = np.where(np.repeat(geom, 1 << n) == FEASIBLE, FEASIBLE, UNKNOWN)
+        todo = np.nonzero(geom == UNKNOWN)[0]
+        if todo.size:
+            geom[todo] = geometry_test(model, s_lo[todo], s_hi[todo])
+        ok = stencil_feasible(model, s_lo, s_hi, geometry=geom)
         np.logical_or.at(has_f, owner, ok.any(axis=1))
         np.logical_or.at(has_i, owner, ~ok.all(axis=1))
         live = ~(has_f & has_i)[owner]

@@ -75,6 +75,7 @@ class Scene:
     #: radius of an obstacle), as triangles and chords, for the collision proofs
     grown_triangles: np.ndarray
     grown_chords: np.ndarray
+    hulls: np.ndarray        # (K, V, 2) each obstacle's convex hull, padded
 
 
 def _grown(obstacles: tuple[Obstacle, ...], r: float) -> tuple[np.ndarray, np.ndarray]:
@@ -113,7 +114,18 @@ def scene(obstacles: tuple[Obstacle, ...], r: float = 0.0) -> Scene:
     bounds = np.concatenate([pts.min(axis=0), pts.max(axis=0)])
     grown_tris, grown_chords = _grown(obstacles, float(r))
     return Scene(tris, edges, e_own, t_own, chords, bounds, geo.aabb(edges), geo.aabb(tris),
-                 grown_tris, grown_chords)
+                 grown_tris, grown_chords, _hulls(obstacles))
+
+
+def _hulls(obstacles: tuple[Obstacle, ...]) -> np.ndarray:
+    """Convex hulls (K, V, 2) of the obstacles, vertices in order, padded by repeating the
+    last one (a zero edge, whose normal the separating-axis test skips)."""
+    import shapely
+
+    rings = [np.asarray(shapely.Polygon(o.points).convex_hull.exterior.coords)[:-1]
+             for o in obstacles]
+    v = max(len(h) for h in rings)
+    return np.stack([np.vstack([h, np.repeat(h[-1:], v - len(h), axis=0)]) for h in rings])
 
 
 def binding(J1: np.ndarray, X2: np.ndarray, J3: np.ndarray, p: ClimberParams) -> np.ndarray:
@@ -221,7 +233,8 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
             hit = np.zeros(live.size, dtype=bool)
             for A, B in links:
                 a, b = A[live], B[live]
-                clear = geo.hulls_clear_of_triangles(a, b, sc.triangles, r)
+                clear = geo.hulls_clear_of_triangles(a, b, sc.triangles, r, sc.hulls,
+                                                     sc.triangle_owner)
                 free &= clear
                 near = np.nonzero(~clear & ~hit)[0]
                 if near.size:

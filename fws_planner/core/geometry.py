@@ -161,7 +161,7 @@ def _separated(S: np.ndarray, V: np.ndarray, axes: np.ndarray, gap: float) -> np
 
 
 def _sat_axes(S: np.ndarray, V: np.ndarray, half: int, v_half: int | None,
-              pairs: bool = True) -> np.ndarray:
+              pairs: bool = True, split: int = 0) -> np.ndarray:
     """Candidate separating axes (P, A, 2) of point sets S (P, k, 2) and V (P, j, 2).
 
     The coordinate axes (the boxes' own edges), the lines between S's first ``half``
@@ -169,12 +169,19 @@ def _sat_axes(S: np.ndarray, V: np.ndarray, half: int, v_half: int | None,
     (or all of V's edges when ``v_half`` is None: a triangle), and the directions between
     every point of S and every point of V (the closest pair of two disjoint convex polygons
     is a vertex and an edge, whose normal is listed, or two vertices, whose direction is;
-    ``pairs=False`` leaves those out).
+    ``pairs=False`` leaves those out: for a gap of 0 the edge normals suffice, since two
+    disjoint convex polygons are always separated along one of them). With ``half = 0`` and ``split`` > 0, the lines
+    between the points are replaced by one: the normal of the line between the centres of
+    S's first ``split`` points and of its others (a cheap first try).
     """
     P = S.shape[0]
     fixed = np.broadcast_to(np.array([[1.0, 0.0], [0.0, 1.0]]), (P, 2, 2))
     parts = [fixed]
-    parts.append(_normals(S[:, :half], S[:, half:]) if half else np.zeros((P, 0, 2)))
+    if half:
+        parts.append(_normals(S[:, :half], S[:, half:]))
+    elif split:  # the link's own normal: the line between the centres of its two boxes
+        parts.append(_normals(S[:, :split].mean(axis=1, keepdims=True),
+                              S[:, split:].mean(axis=1, keepdims=True)))
     if v_half is None:
         e = np.roll(V, -1, axis=1) - V
         parts.append(_unit(np.stack([-e[..., 1], e[..., 0]], -1)))
@@ -197,12 +204,29 @@ def boxes_near(a: np.ndarray, b: np.ndarray, gap: float) -> np.ndarray:
             & (a[..., 1] <= b[..., 3] + gap + EPS) & (b[..., 1] <= a[..., 3] + gap + EPS))
 
 
-def hulls_clear_of_triangles(A: np.ndarray, B: np.ndarray, tris: np.ndarray,
-                             r: float) -> np.ndarray:
-    """Whether the hull of corner sets A, B (M, 4, 2) stays farther than ``r`` (m) from every
-    triangle (T, 3, 2): proven (M,) bool (False: not proven)."""
+def hulls_clear_of_triangles(A: np.ndarray, B: np.ndarray, tris: np.ndarray, r: float,
+                             hulls: np.ndarray | None = None,
+                             owner: np.ndarray | None = None) -> np.ndarray:
+    """Whether the hull of corner sets A, B (M, k, 2) stays farther than ``r`` (m) from every
+    triangle (T, 3, 2): proven (M,) bool (False: not proven).
+
+    With ``hulls`` (K, V, 2), the convex hulls of the obstacles the triangles make up (their
+    vertices in order, the last one repeated to pad), and ``owner`` (T,) the obstacle of
+    each triangle, a link hull separated from an obstacle's convex hull along one of its
+    edge normals or a coordinate axis is clear of all of that obstacle's triangles at once;
+    only the other pairs are tested triangle by triangle.
+    """
     S = np.concatenate([A, B], axis=1)
-    near = boxes_near(aabb(S)[:, None, :], aabb(tris)[None, :, :], r)
+    box = aabb(S)
+    near = boxes_near(box[:, None, :], aabb(tris)[None, :, :], r)
+    if hulls is not None and owner is not None:
+        mi, ki = np.nonzero(boxes_near(box[:, None, :], aabb(hulls)[None, :, :], r))
+        apart = np.zeros((S.shape[0], hulls.shape[0]), dtype=bool)
+        for s in range(0, mi.size, CHUNK):
+            m, k = mi[s:s + CHUNK], ki[s:s + CHUNK]
+            Sp, Vp = S[m], hulls[k]
+            apart[m, k] = _separated(Sp, Vp, _sat_axes(Sp, Vp, 0, None, False, A.shape[1]), r)
+        near &= ~apart[:, owner]
     m_idx, t_idx = np.nonzero(near)
     ok = np.ones(S.shape[0], dtype=bool)
     for s in range(0, m_idx.size, CHUNK):
@@ -210,11 +234,11 @@ def hulls_clear_of_triangles(A: np.ndarray, B: np.ndarray, tris: np.ndarray,
         Sp, Vp = S[mi], tris[ti]
         # the triangle's own edge normals first (cheap, and enough for most pairs), then
         # every candidate axis for the rest
-        sep = _separated(Sp, Vp, _sat_axes(Sp, Vp, 0, None, pairs=False), r)
+        sep = _separated(Sp, Vp, _sat_axes(Sp, Vp, 0, None, False, A.shape[1]), r)
         rest = np.nonzero(~sep)[0]
         if rest.size:
             Sr, Vr = Sp[rest], Vp[rest]
-            sep[rest] = _separated(Sr, Vr, _sat_axes(Sr, Vr, A.shape[1], None), r)
+            sep[rest] = _separated(Sr, Vr, _sat_axes(Sr, Vr, A.shape[1], None, r > 0), r)
         np.logical_and.at(ok, mi, sep)
     return ok
 
@@ -229,7 +253,8 @@ def hulls_clear(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
     idx = np.nonzero(~ok)[0]
     for s in range(0, idx.size, CHUNK):
         i = idx[s:s + CHUNK]
-        ok[i] = _separated(S[i], V[i], _sat_axes(S[i], V[i], A.shape[1], C.shape[1]), gap)
+        ok[i] = _separated(S[i], V[i], _sat_axes(S[i], V[i], A.shape[1], C.shape[1], gap > 0),
+                           gap)
     return ok
 
 

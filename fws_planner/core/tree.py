@@ -456,7 +456,7 @@ def build_force_workspace(
     idx = np.zeros((1, n), dtype=np.int64)
     # geometric label of each box: FEASIBLE once a box (or its parent) is proven clear, so
     # that its children skip the geometric test
-    geom = np.full(1, MIXED, dtype=np.int8)
+    geom = np.full(1, celltests.UNKNOWN, dtype=np.int8)
     levels, indices, labels = [], [], []
     evaluations = tested = 0
     bar = _progress(depth + 1, progress)
@@ -482,7 +482,8 @@ def build_force_workspace(
         labels.append(lab[final])
         parents = idx[~final]
         idx = (parents[:, None, :] * 2 + offsets[None, :, :]).reshape(-1, n)
-        geom = np.repeat(geom[~final], offsets.shape[0])
+        geom = np.repeat(np.where(geom[~final] == FEASIBLE, FEASIBLE, celltests.UNKNOWN),
+                         offsets.shape[0]).astype(np.int8)
         if bar is not None:
             bar.update(1)
             bar.set_postfix(level=lev, boxes=int(lo.shape[0]), refresh=False)
