@@ -170,9 +170,10 @@ def _sat_axes(S: np.ndarray, V: np.ndarray, half: int, v_half: int | None,
     every point of S and every point of V (the closest pair of two disjoint convex polygons
     is a vertex and an edge, whose normal is listed, or two vertices, whose direction is;
     ``pairs=False`` leaves those out: for a gap of 0 the edge normals suffice, since two
-    disjoint convex polygons are always separated along one of them). With ``half = 0`` and ``split`` > 0, the lines
-    between the points are replaced by one: the normal of the line between the centres of
-    S's first ``split`` points and of its others (a cheap first try).
+    disjoint convex polygons are always separated along one of them). With ``half = 0``
+    and ``split`` > 0, the lines between the points are replaced by one: the normal of the
+    line between the centres of S's first ``split`` points and of its others (a cheap
+    first try).
     """
     P = S.shape[0]
     fixed = np.broadcast_to(np.array([[1.0, 0.0], [0.0, 1.0]]), (P, 2, 2))
