@@ -29,6 +29,7 @@ import numpy as np
 
 from fws_planner.core.angles import wrap_angle, wrapped_difference
 from fws_planner.core.climber import PlanarClimber
+from fws_planner.core.obstacles import Obstacle
 from fws_planner.exceptions import InputError, PlanningError
 from fws_planner.planning import gait, planner
 from fws_planner.planning.cache import FwCache
@@ -130,6 +131,7 @@ def _check_goal(stance: Stance, body0: np.ndarray, goal_y: float,
 def climb_path(model: PlanarClimber, stance: Stance, start_q: Sequence[float],
                goal: tuple[float, float], tolerance: float, options: ClimbOptions,
                cache: FwCache | None = None, holds: HoldSet | Sequence[Hold] | None = None,
+               obstacles: Sequence[Obstacle] | None = None,
                ) -> tuple[ChartPath, list[tuple[Stance, PlanarClimber]]]:
     """The timed plan of a climb from ``start_q`` in ``stance`` to the body ``goal``.
 
@@ -154,6 +156,10 @@ def climb_path(model: PlanarClimber, stance: Stance, start_q: Sequence[float],
         on; the current contacts are holds too (with the model's coefficients when no
         hold is at their place). None: footholds every ``options.foothold_spacing`` m
         above the current contacts, with the model's coefficients.
+    obstacles : sequence of Obstacle, optional
+        The world's obstacles in the walls' frame (world heights, m). Needed when there
+        are any: the current stance's model keeps only those within its limbs' reach, in
+        its own frame, and the climb's other stances are built from the world's.
 
     Returns
     -------
@@ -171,6 +177,11 @@ def climb_path(model: PlanarClimber, stance: Stance, start_q: Sequence[float],
         No climb exists through the holds (``no_connection``: the message says how high the
         body can get and what stops it), or a leg of it could not be planned.
     """
+    if obstacles is None and model.params.obstacles:
+        raise InputError("climb_path: give the world's obstacles (walls' frame) as "
+                         "obstacles=...; the stance's model holds them in its own frame")
+    robot = model.params if obstacles is None else replace(model.params,
+                                                          obstacles=tuple(obstacles))
     start_q = np.asarray(start_q, dtype=float)
     body0 = stance.to_world(model.body_position(start_q))
     climb, free = _check_goal(stance, body0, goal[1], options)
@@ -179,7 +190,7 @@ def climb_path(model: PlanarClimber, stance: Stance, start_q: Sequence[float],
     else:
         spec = holds if isinstance(holds, HoldSet) else HoldSet(holds)
     g = gait.climb_through_holds(
-        model.params, climb, spec, replace(stance, pose=model.pose), depth=options.depth,
+        robot, climb, spec, replace(stance, pose=model.pose), depth=options.depth,
         spacing=options.spacing, cache=cache, start_q=start_q, weight=options.weight,
         alpha=options.alpha, resolution=options.resolution,
         costs=SearchCosts(min_margin=options.min_margin), limbs=(stance.left, stance.right, free),

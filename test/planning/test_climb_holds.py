@@ -15,7 +15,7 @@ from test_stance_graph import DEAD_END, NO_CLIMB, _start
 
 from fws_planner import ClimberParams, PlanarClimber
 from fws_planner.core import margin
-from fws_planner.exceptions import ParameterError, PlanningError
+from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning.cache import FwCache
 from fws_planner.planning.gait import Footholds, climb_through_holds
 from fws_planner.planning.holds import Hold, HoldSet
@@ -206,3 +206,37 @@ def test_the_node_composition_climbs_through_given_holds():
         assert verify_path(m, qs) > 0
     end = parts[-1][1].body_position(np.array(path.points[-1].q)) + [0.0, parts[-1][0].y_left]
     np.testing.assert_allclose(end, (0.15, 0.30), atol=1e-9)
+
+
+def test_climb_path_builds_every_stance_from_the_world_s_obstacles():
+    """A stance's model holds the obstacles in its own frame, only those in reach: a climb
+    from it must be given the world's (walls' frame), or it refuses."""
+    from dataclasses import replace
+
+    from fws_planner.core.obstacles import Obstacle
+    from fws_planner.planning.climb import ClimbOptions, climb_path
+    from fws_planner.planning.planner import resolve_body
+    from fws_planner.planning.stance import Stance
+
+    # a thin shelf by the left wall, beyond the first stance's reach (a + b = 0.304 m)
+    shelf = Obstacle("shelf", ((0.0, 0.42), (0.02, 0.42), (0.02, 0.43), (0.0, 0.43)))
+    world = replace(ClimberParams.from_name("table1").with_overrides({"h": 0.0}),
+                    obstacles=(shelf,))
+    stance = Stance("limb1", "limb2", 0.0, 0.0)
+    model = stance.model(world)
+    assert model.params.obstacles == ()          # out of this stance's reach
+    shifted = Stance("limb1", "limb2", 0.3, 0.3).model(world)
+    assert shifted.params.obstacles[0].points[0] == (0.0, 0.12)   # in that stance's frame
+    fw, _ = CACHE.get_or_build(model, DEPTH)
+    q = resolve_body(fw, (0.20, 0.15))
+    near = Stance("limb1", "limb2", 0.2, 0.2).model(world)
+    with pytest.raises(InputError, match="world's obstacles"):
+        climb_path(near, Stance("limb1", "limb2", 0.2, 0.2), q, (0.15, 0.5), 0.0,
+                   ClimbOptions(), CACHE)
+    path, parts = climb_path(model, stance, q, (0.15, 0.36), 0.0, ClimbOptions(), CACHE,
+                             obstacles=world.obstacles)
+    for (first, last), (st_, m) in zip(path.segments(), parts):
+        assert m.params.obstacles == Stance("l", "r", st_.y_left, st_.y_right).model(
+            world).params.obstacles
+        qs = np.unwrap(np.array([p.q for p in path.points[first:last + 1]]), axis=0)
+        assert verify_path(m, qs) > 0
