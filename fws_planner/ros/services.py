@@ -27,7 +27,6 @@ from nav_msgs.srv import GetMap, GetPlan
 
 from fws_planner.core import margin
 from fws_planner.core.chain_geometry import binding_reference
-from fws_planner.core.climber import PlanarClimber
 from fws_planner.core.params import ClimberParams
 from fws_planner.core.robot import BIND_NONE
 from fws_planner.exceptions import FwsError, InputError, PlanningError
@@ -211,14 +210,11 @@ class PlanServices:
         start = self._start_q(active, request, deadline)
         with self._cv:
             holds = self._holds
-        world = active.job.settings.robot
-        # climb_path hands its model's parameters to the gait as the walls' frame: give it
-        # the world's obstacles, not those the current stance keeps in its own frame
-        walls_frame = PlanarClimber(replace(active.model.params, obstacles=world.obstacles),
-                                    pose=active.model.pose)
-        cp, parts = climb_path(walls_frame, active.stance, start,
+        world = active.job.settings.robot  # the world the FW was built in (walls' frame)
+        cp, parts = climb_path(active.model, active.stance, start,
                                (request.goal.x, request.goal.y), request.tolerance,
-                               self.settings.climb_options(), self._cache, holds=holds)
+                               self.settings.climb_options(), self._cache, holds=holds,
+                               obstacles=world.obstacles)
         # timed again with the body the joints carry in each stance (the gait times it
         # with the waypoints' body positions only)
         cp = retimed(cp, self.settings.law, [carried_body(model) for _stance, model in parts])
