@@ -3,9 +3,12 @@
 The node publishes one OccupancyGrid per sheet of the left limb,
 ``~/force_workspace/elbow_down`` and ``~/force_workspace/elbow_up`` (transient local: a
 late subscriber gets them). Plans to goals drawn at random from the free cells of both
-sheets (not hand-picked) are asked for; every point of each plan's ``~/body_path`` lies in
-a free cell of the map of the sheet its configuration is on, and the markers colour the
-path by that sheet. ``~/force_workspace`` is the map of the sheet the robot is on.
+sheets (not hand-picked) are asked for, each goal on its own sheet (an elbow-up goal as
+the elbow-up configuration of its body position, in the stance's chart: a body goal in
+``world`` is taken on the ``left_elbow`` sheet, elbow down); every point of each plan's
+``~/body_path`` lies in a free cell of the map of the sheet its configuration is on, and
+the markers colour the path by that sheet. ``~/force_workspace`` is the map of the sheet
+the robot is on.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import pytest
 from nav_msgs.msg import OccupancyGrid
 
 from fws_planner.ros import runtime
-from fws_planner.ros.harness import START_BODY, start_pair
+from fws_planner.ros.harness import START_BODY, START_STANCE, model_of, start_pair
 from fws_planner.ros.worker import sheet_of
 from msg_adapters.grid import SHEETS, occupancy_from_msg
 from msg_adapters.markers import markers_from_msg
@@ -25,6 +28,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(400)]
 
 #: Goals drawn per sheet.
 GOALS = 4
+MODEL = model_of(START_STANCE)
 
 
 def test_every_plan_point_is_in_a_free_cell_of_its_sheets_map(tmp_path, launched):
@@ -48,9 +52,12 @@ def test_every_plan_point_is_in_a_free_cell_of_its_sheets_map(tmp_path, launched
         for i, j in free[rng.choice(len(free), GOALS, replace=False)]:
             goal = (m.origin[0] + (j + 0.5) * m.resolution,
                     m.origin[1] + (i + 0.5) * m.resolution)
+            end = Endpoint("world", *goal)
+            if sheet != SHEETS[0]:
+                q = MODEL.ik_body(np.array([START_STANCE.to_stance_frame(goal)]), elbow="up")[0]
+                end = Endpoint(START_STANCE.chart, float(q[0]), float(q[1]))
             n_markers = len(c.snapshot("markers"))
-            resp = c.plan(PlanRequest(Endpoint("world", *START_BODY), Endpoint("world", *goal)),
-                          timeout=60)
+            resp = c.plan(PlanRequest(Endpoint("world", *START_BODY), end), timeout=60)
             cp = chart_path_from_msg(resp.plan)
             if not cp.points:  # a goal of the other branch or unconnected: refused, fine
                 continue
