@@ -159,10 +159,12 @@ def binding(J1: np.ndarray, X2: np.ndarray, J3: np.ndarray, p: ClimberParams) ->
         flat = out.reshape(-1)
         idx = np.nonzero(flat == BIND_NONE)[0]
         sc = scene(p.obstacles)
-        first = np.full(idx.size, len(p.obstacles), dtype=np.int64)
-        for s, e in links:
-            s, e = s.reshape(-1, 2)[idx], e.reshape(-1, 2)[idx]
-            first = np.minimum(first, _first_touched(s, e, sc, r, len(p.obstacles)))
+        starts = np.concatenate([np.broadcast_to(s, J1.shape).reshape(-1, 2)[idx]
+                                 for s, _ in links])
+        ends = np.concatenate([np.broadcast_to(e, J1.shape).reshape(-1, 2)[idx]
+                               for _, e in links])
+        first = _first_touched(starts, ends, sc, r, len(p.obstacles))
+        first = first.reshape(4, idx.size).min(axis=0)    # all four links at once
         hit = first < len(p.obstacles)
         flat[idx[hit]] = BIND_OBSTACLE - first[hit]
         out = flat.reshape(shape)
@@ -229,19 +231,21 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
         live = np.nonzero(~bad & ~undefined)[0]
         if p.obstacles and live.size:
             sc = scene(p.obstacles, r)
-            free = np.ones(live.size, dtype=bool)
-            hit = np.zeros(live.size, dtype=bool)
-            for A, B in links:
-                a, b = A[live], B[live]
-                clear = geo.hulls_clear_of_triangles(a, b, sc.triangles, r, sc.hulls,
-                                                     sc.triangle_owner)
-                free &= clear
-                near = np.nonzero(~clear & ~hit)[0]
-                if near.size:
-                    hit[near] |= geo.always_crosses_chords(a[near], b[near],
-                                                           sc.grown_chords)
-                    if b.shape[1] > 1:
-                        hit[near] |= _inside_some_triangle(b[near], sc.grown_triangles)
+            # the four links of every live box in one call: ends as corner sets of four
+            # (a fixed contact's point repeated)
+            n = live.size
+            a = np.concatenate([np.broadcast_to(A[live], (n, 4, 2)) for A, _ in links])
+            b = np.concatenate([np.broadcast_to(B[live], (n, 4, 2)) for _, B in links])
+            clear = geo.hulls_clear_of_triangles(a, b, sc.triangles, r, sc.hulls,
+                                                 sc.triangle_owner)
+            touch = np.zeros(4 * n, dtype=bool)
+            near = np.nonzero(~clear)[0]
+            if near.size:
+                touch[near] = geo.always_crosses_chords(a[near], b[near], sc.grown_chords)
+                knee = near[(near < 3 * n) & ~touch[near]]   # link ends J1, X2, J3
+                touch[knee] |= _inside_some_triangle(b[knee], sc.grown_triangles)
+            free = clear.reshape(4, n).all(axis=0)
+            hit = touch.reshape(4, n).any(axis=0)
             label[live[~free]] = MIXED
             bad[live[hit]] = True
             live = live[~hit]

@@ -195,8 +195,12 @@ def _sat_axes(S: np.ndarray, V: np.ndarray, half: int, v_half: int | None,
 
 
 def aabb(S: np.ndarray) -> np.ndarray:
-    """(..., 4): xmin, ymin, xmax, ymax of point sets (..., k, 2)."""
-    return np.concatenate([S.min(axis=-2), S.max(axis=-2)], axis=-1)
+    """(..., 4): xmin, ymin, xmax, ymax of point sets (..., k, 2) (a loop over the few points:
+    numpy reduces a short axis slowly)."""
+    lo = hi = S[..., 0, :]
+    for k in range(1, S.shape[-2]):
+        lo, hi = np.minimum(lo, S[..., k, :]), np.maximum(hi, S[..., k, :])
+    return np.concatenate([lo, hi], axis=-1)
 
 
 def boxes_near(a: np.ndarray, b: np.ndarray, gap: float) -> np.ndarray:
