@@ -75,7 +75,11 @@ class Scene:
     #: radius of an obstacle), as triangles and chords, for the collision proofs
     grown_triangles: np.ndarray
     grown_chords: np.ndarray
-    hulls: np.ndarray        # (K, V, 2) each obstacle's convex hull, padded
+    hulls: np.ndarray | None  # (K, V, 2) each obstacle's convex hull, padded (None: all convex)
+    #: convex pieces for the clearance proofs: a convex obstacle whole, the triangles of
+    #: any other, vertices in order and padded by repeating the last one (P, V, 2)
+    pieces: np.ndarray
+    piece_owner: np.ndarray  # (P,)
 
 
 def _grown(obstacles: tuple[Obstacle, ...], r: float) -> tuple[np.ndarray, np.ndarray]:
@@ -113,19 +117,31 @@ def scene(obstacles: tuple[Obstacle, ...], r: float = 0.0) -> Scene:
     pts = edges.reshape(-1, 2)
     bounds = np.concatenate([pts.min(axis=0), pts.max(axis=0)])
     grown_tris, grown_chords = _grown(obstacles, float(r))
+    hulls, convex = _hulls(obstacles)
+    pieces = [hulls[k:k + 1] if convex[k] else o.triangles for k, o in enumerate(obstacles)]
+    owner = np.concatenate([np.full(len(pc), k) for k, pc in enumerate(pieces)])
     return Scene(tris, edges, e_own, t_own, chords, bounds, geo.aabb(edges), geo.aabb(tris),
-                 grown_tris, grown_chords, _hulls(obstacles))
+                 grown_tris, grown_chords, None if all(convex) else hulls,
+                 _padded(pieces), owner)
 
 
-def _hulls(obstacles: tuple[Obstacle, ...]) -> np.ndarray:
-    """Convex hulls (K, V, 2) of the obstacles, vertices in order, padded by repeating the
-    last one (a zero edge, whose normal the separating-axis test skips)."""
+def _padded(polys: list[np.ndarray]) -> np.ndarray:
+    """Polygons (n_i, V_i, 2) as one array (sum n_i, max V_i, 2), each padded by repeating
+    its last vertex (a zero edge, whose normal the separating-axis test skips)."""
+    v = max(p.shape[1] for p in polys)
+    return np.concatenate([np.concatenate([p, np.repeat(p[:, -1:], v - p.shape[1], axis=1)],
+                                          axis=1) for p in polys])
+
+
+def _hulls(obstacles: tuple[Obstacle, ...]) -> tuple[np.ndarray, list[bool]]:
+    """Convex hulls (K, V, 2) of the obstacles (vertices in order, padded), and whether each
+    obstacle is convex (its hull's area equals its own)."""
     import shapely
 
-    rings = [np.asarray(shapely.Polygon(o.points).convex_hull.exterior.coords)[:-1]
-             for o in obstacles]
-    v = max(len(h) for h in rings)
-    return np.stack([np.vstack([h, np.repeat(h[-1:], v - len(h), axis=0)]) for h in rings])
+    polys = [shapely.Polygon(o.points) for o in obstacles]
+    rings = [np.asarray(p.convex_hull.exterior.coords)[:-1][None] for p in polys]
+    convex = [bool(p.convex_hull.area <= p.area * (1 + 1e-12)) for p in polys]
+    return _padded(rings), convex
 
 
 def binding(J1: np.ndarray, X2: np.ndarray, J3: np.ndarray, p: ClimberParams) -> np.ndarray:
@@ -236,8 +252,8 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
             n = live.size
             a = np.concatenate([np.broadcast_to(A[live], (n, 4, 2)) for A, _ in links])
             b = np.concatenate([np.broadcast_to(B[live], (n, 4, 2)) for _, B in links])
-            clear = geo.hulls_clear_of_triangles(a, b, sc.triangles, r, sc.hulls,
-                                                 sc.triangle_owner)
+            clear = geo.hulls_clear_of_triangles(a, b, sc.pieces, r, sc.hulls,
+                                                 sc.piece_owner)
             touch = np.zeros(4 * n, dtype=bool)
             near = np.nonzero(~clear)[0]
             if near.size:

@@ -213,7 +213,8 @@ def hulls_clear_of_triangles(A: np.ndarray, B: np.ndarray, tris: np.ndarray, r: 
                              hulls: np.ndarray | None = None,
                              owner: np.ndarray | None = None) -> np.ndarray:
     """Whether the hull of corner sets A, B (M, k, 2) stays farther than ``r`` (m) from every
-    triangle (T, 3, 2): proven (M,) bool (False: not proven).
+    convex polygon ``tris`` (T, V, 2) (triangles, or any convex polygons with their vertices
+    in order, padded by repeating the last one): proven (M,) bool (False: not proven).
 
     With ``hulls`` (K, V, 2), the convex hulls of the obstacles the triangles make up (their
     vertices in order, the last one repeated to pad), and ``owner`` (T,) the obstacle of
