@@ -218,6 +218,7 @@ class SweepSpec:
         return {
             "params_source": self.source,
             **self.settings(),
+            "world": self.params.world_dict(),
             "varied": self.keys,
             "vary": {v.key: list(v.values) for v in self.varies},
         }

@@ -230,3 +230,17 @@ def test_dask_results_equal_the_local_executor_exactly(small_local, tmp_path):
     out2 = tmp_path / "own.json"
     assert run_cli([*SMALL, "--out", str(out2), "--executor", "dask", "--workers", "2"]) == 0
     assert without_seconds(json.loads(out2.read_text())) == without_seconds(full)
+
+
+def test_a_sweep_says_which_world_it_was_measured_in(tmp_path):
+    from dataclasses import replace as _replace
+
+    from fws_planner.core.obstacles import Obstacle
+
+    ob = Obstacle("rail", ((0.1, 0.2), (0.2, 0.2), (0.2, 0.21), (0.1, 0.21)))
+    params = _replace(ClimberParams.from_name("table1"), obstacles=(ob,), link_radius=0.002)
+    header = SweepSpec(params, parse_vary(["i_nd=0.5"]), depth=3).header()
+    assert header["world"] == {"solid_walls": True, "link_radius": 0.002,
+                               "limbs_share_plane": False, "obstacles": ["rail"]}
+    paper = SweepSpec(params.paper_world(), parse_vary(["i_nd=0.5"]), depth=3).header()
+    assert paper["world"]["solid_walls"] is False and paper["world"]["obstacles"] == []
