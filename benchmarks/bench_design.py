@@ -4,13 +4,13 @@ Run from the repository root:
 
     .venv/bin/python benchmarks/bench_design.py [--depth 7] [--n 10] [--no-docs]
 
-It times the same sweep (table1, P = 1, b_nd = 0.5 held, a_nd and i_nd from 0.3 to 0.75)
-three ways: the local executor; ``--executor dask`` with its own LocalCluster (two worker
-processes, cluster start-up included); and a LocalCluster started beforehand and reached
-by its scheduler address (start-up excluded). It checks that the three give the same
-points, writes the design charts (docs/figures/design_chart.png for the feasible
-fraction, docs/figures/design_chart_reach.png for the vertical reach) and Figure 9
-(docs/figures/fig9_i_nd.png), and replaces the block between the ``bench:design``
+It times the same sweep (table1 in the paper's world, P = 1, b_nd = 0.5 held, a_nd and
+i_nd from 0.3 to 0.75) three ways: the local executor; ``--executor dask`` with its own
+LocalCluster (two worker processes, cluster start-up included); and a LocalCluster started
+beforehand and reached by its scheduler address (start-up excluded). It checks that the
+three give the same points, writes the design charts (docs/figures/design_chart.png for
+the feasible fraction, docs/figures/design_chart_reach.png for the vertical reach) and
+Figure 9 (docs/figures/fig9_i_nd.png), and replaces the block between the ``bench:design``
 markers of docs/design.md with the numbers, the machine and the date.
 """
 
@@ -51,8 +51,8 @@ def main(argv: list[str] | None = None) -> int:
 
     n = args.n
     varies = parse_vary([f"a_nd=0.3:0.75:{n}", f"i_nd=0.3:0.75:{n}"])
-    spec = SweepSpec(ClimberParams.from_name("table1"), varies, pose=1, depth=args.depth,
-                     source="table1")
+    spec = SweepSpec(ClimberParams.from_name("table1").paper_world(), varies, pose=1,
+                     depth=args.depth, source="table1")
     tmp = Path(tempfile.mkdtemp(prefix="bench_design_"))
     results = {}
     load0 = os.getloadavg()
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
                     "loadavg_before": [round(x, 2) for x in load0],
                     "loadavg_after": [round(x, 2) for x in load1]},
         "chart": {"keys": ["a_nd", "i_nd"], "n": n, "points": npts, "depth": args.depth,
-                  "params": "table1, P = 1, b_nd = 0.5, h = 0"},
+                  "params": "table1, P = 1, b_nd = 0.5, h = 0, the paper's world"},
         "seconds": {k: round(v, 2) for k, v in results.items()},
         "per_fw": {
             "local": round(results["local"] / npts, 3),

@@ -6,7 +6,8 @@ Engine 3 is the cell test of commit ``2b5f4d3`` (the last before the tighter tes
 engine 4). Its sources are taken from this repository's history (``git archive``) into a
 temporary directory; each round then times a depth-8 build of tables 1-3 in a fresh
 process for engine 3 and for the working tree in turn (alternating, so a machine that
-slows down through the run slows both), CPU time, median of 7 builds after one warm-up.
+slows down through the run slows both), CPU time, median of 7 builds after one warm-up,
+both in the paper's world (engine 3 had no other; ``ClimberParams.paper_world``).
 The ratio is the median over rounds of this tree's time over engine 3's. ``fws bench``
 compares against engine 3's times recorded once (:data:`fws_planner.bench.summary.
 ENGINE3_BUILD_CPU_DEPTH8`), an estimate on a machine whose speed drifts; this script is
@@ -47,7 +48,10 @@ except ImportError:  # engine 3's flat layout
     from fws_planner.tree import build_force_workspace
 out = {}
 for name in sys.argv[2:]:
-    model = PlanarClimber(ClimberParams.from_name(name))
+    params = ClimberParams.from_name(name)
+    if hasattr(params, "paper_world"):  # engine 5 on: engine 3's world, the paper's
+        params = params.paper_world()
+    model = PlanarClimber(params)
     build_force_workspace(model, 8)
     times = []
     for _ in range(7):

@@ -13,6 +13,10 @@ Run: ``.venv/bin/python benchmarks/bench_planning.py [--repeats N] [--json FILE]
   target < 5 s), warm = the same cache again (target < 1 s); with the stance graph's size
   (stances within reach, those looked at, those refined into components) and the FWs built.
   ``--docs`` writes these numbers into docs/planning.md (gaits section).
+
+Every case runs in the source paper's world (``ClimberParams.paper_world``: no solid walls,
+no obstacles), the world these numbers have always measured; ``fws bench``'s world section
+measures what solid walls and obstacles change.
 """
 
 from __future__ import annotations
@@ -59,7 +63,8 @@ def pairs(fw, n: int, seed: int = 1):
 
 
 def bench_plan(repeats: int, n_random: int) -> dict:
-    fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2")), depth=7)
+    fw = build_force_workspace(PlanarClimber(ClimberParams.from_name("table2").paper_world()),
+                               depth=7)
     t0 = time.perf_counter()
     search_graph(fw)
     components(fw)
@@ -91,7 +96,7 @@ def bench_plan(repeats: int, n_random: int) -> dict:
 
 
 def bench_climb(repeats: int, climb: float = 2.0) -> dict:
-    params = ClimberParams.from_name("table3")
+    params = ClimberParams.from_name("table3").paper_world()
     cold, warm, cold_cpu, warm_cpu = [], [], [], []
     gait = None
     for _ in range(repeats):
@@ -124,7 +129,7 @@ DOCS_MARKS = ("<!-- holds-bench:start -->", "<!-- holds-bench:end -->")
 
 def bench_holds(repeats: int, climb: float = 3.0) -> dict:
     """A climb through the holds of ``config/holds_example.yaml``, cold and warm."""
-    params = ClimberParams.from_name("table3")
+    params = ClimberParams.from_name("table3").paper_world()
     holds = load_holds(HOLDS_FILE)
     cold, warm, cold_cpu, warm_cpu = [], [], [], []
     gait = None

@@ -21,6 +21,12 @@ stdout.
    (:mod:`~fws_planner.bench.pathcheck`).
 4. :func:`bench_memory` (:mod:`~fws_planner.bench.memory`) - the size of an FW with its
    search graph, measured in a fresh subprocess.
+5. :func:`~fws_planner.bench.paths.bench_paths` - the paper's Table 2 A -> B with every
+   weight; :func:`~fws_planner.bench.brackets.bench_brackets` - the design areas' brackets.
+6. :func:`bench_world` (:mod:`~fws_planner.bench.world`) - the robot in its world (issue
+   18): coverage with solid walls and obstacles against an independent dense truth, what
+   the walls remove from the paper's feasible area, the geometry's build cost, and A -> B
+   in both worlds. Every other benchmark runs in the paper's world (:func:`model_of`).
 
 :mod:`~fws_planner.bench.summary` reduces a run to the ``summary`` object and the targets,
 :mod:`~fws_planner.bench.report` formats it as text, :mod:`~fws_planner.bench.docs_writer`
@@ -31,7 +37,7 @@ what holds, not the absolute seconds.
 """
 
 from fws_planner.bench.build import bench_build
-from fws_planner.bench.config import BenchConfig, model_of
+from fws_planner.bench.config import BenchConfig, model_of, params_of
 from fws_planner.bench.docs_writer import markdown_tables, replace_marked_block
 from fws_planner.bench.machine import machine_info
 from fws_planner.bench.memory import bench_memory, memory_probe
@@ -49,6 +55,7 @@ from fws_planner.bench.results import (
 )
 from fws_planner.bench.run import run_benchmarks
 from fws_planner.bench.throughput import bench_throughput
+from fws_planner.bench.world import WorldResult, WorldTruth, bench_world
 
 __all__ = [
     "BenchConfig",
@@ -59,16 +66,20 @@ __all__ = [
     "PlanSummary",
     "Target",
     "ThroughputRow",
+    "WorldResult",
+    "WorldTruth",
     "bench_build",
     "bench_memory",
     "bench_planning",
     "bench_throughput",
+    "bench_world",
     "format_report",
     "grid_accuracy",
     "machine_info",
     "markdown_tables",
     "memory_probe",
     "model_of",
+    "params_of",
     "reference_grid",
     "replace_marked_block",
     "run_benchmarks",

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from fws_planner.bench.tables import fmt_value, markdown_table, outcome_counts
+from fws_planner.bench.world_tables import world_markdown
 
 
 def replace_marked_block(path: str | Path, start: str, end: str, text: str) -> bool:
@@ -124,6 +125,7 @@ def markdown_tables(doc: dict[str, Any]) -> str:
              "tracemalloc peak MB", "RSS growth MB"],
             [[r["table"], r["depth"], r["leaves"], f"{r['graph_nodes']} / {r['graph_edges']}",
               r["fw_mb"], r["peak_mb"], r["rss_growth_mb"]] for r in doc["memory"]]))
+    tables += world_markdown(doc.get("world") or {})
     if doc.get("targets"):
         tables.append(markdown_table(["target", "wanted", "measured", "met"],
                                      [[t["name"], t["target"], t["measured"], t["met"]]

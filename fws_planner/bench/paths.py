@@ -27,8 +27,8 @@ from fws_planner.exceptions import PlanningError
 A_BODY = (0.62, 0.60)
 B_BODY = (0.75, -0.10)
 PAPER = {"distance_length_m": 0.73, "margin_length_m": 1.9}
-#: Dense checks of a path per finest cell side of depth 8.
-_STEP = 2 * np.pi / 256 / 8
+#: Dense checks of a path: 8 per finest cell side of depth 8 (rad).
+CHECK_STEP = 2 * np.pi / 256 / 8
 
 
 def bench_paths(cfg: BenchConfig, dense: DenseGrid | None = None
@@ -68,8 +68,8 @@ def bench_paths(cfg: BenchConfig, dense: DenseGrid | None = None
             t0 = time.perf_counter()
             p = planner.plan(fw, a, b, weight=weight)
             sec = time.perf_counter() - t0
-            chk = measure_path(model, p.qs, _STEP)
-            cost = margin_cost(model, p.qs, _STEP)
+            chk = measure_path(model, p.qs, CHECK_STEP)
+            cost = margin_cost(model, p.qs, CHECK_STEP)
             rows.append(PathRow(depth, weight, chk.length_body, chk.min_d_star / W, cost,
                                 cost / opt.value if weight == "margin" and opt else None,
                                 bool(p.fully_certified), sec))

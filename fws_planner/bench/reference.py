@@ -14,6 +14,7 @@ Examples
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -141,6 +142,8 @@ class Accuracy:
         dense per-leaf check (:data:`DENSE_CHECK` points per axis, faces and corners
         included): what a sound test could still decide. ``uniform_mixed_area`` uses the
         reference grid's points only, and counts leaves whose infeasible corner it misses.
+    false_infeasible_cells : int
+        Cells labelled infeasible containing a feasible reference point.
     """
 
     misclassified_area: float
@@ -151,6 +154,7 @@ class Accuracy:
     coverage_bound: float | None = None
     decidable_mixed_area: float | None = None
     coverage_bound_points: float | None = None
+    false_infeasible_cells: int = 0
 
 
 #: Points per axis of the dense per-leaf check of mixed leaves (faces and corners included).
@@ -172,37 +176,87 @@ def _accuracy(cell_of_point: np.ndarray, label_of_cell: np.ndarray, ref: Referen
     lab = label_of_cell[cell_of_point]
     wrong = ((lab == FEASIBLE) & ~ref.feasible) | ((lab == INFEASIBLE) & ref.feasible)
     false_feas = np.unique(cell_of_point[(lab == FEASIBLE) & ~ref.feasible]).size
+    false_infeas = np.unique(cell_of_point[(lab == INFEASIBLE) & ref.feasible]).size
     mixed = lab == MIXED
     n_feas, n_all = counts if counts is not None else _mixed_counts(cell_of_point,
                                                                      label_of_cell, ref)
     uniform = (n_all > 0) & ((n_feas == 0) | (n_feas == n_all))
     return Accuracy(float(wrong.sum()) * ref.point_area,
                     float(mixed.sum()) * ref.point_area, int(false_feas),
-                    float(n_all[uniform].sum()) * ref.point_area)
+                    float(n_all[uniform].sum()) * ref.point_area,
+                    false_infeasible_cells=int(false_infeas))
 
 
-def dense_uniform(fw: ForceWorkspace, rows: np.ndarray,
-                  per_axis: int = DENSE_CHECK) -> tuple[np.ndarray, np.ndarray]:
-    """Which leaves ``rows`` are feasible / infeasible at every point of a dense check: a
-    grid of ``per_axis`` points per axis over each closed box. Two (len(rows),) bools."""
+def dense_reduce(fw: ForceWorkspace, rows: np.ndarray, codes: Callable[[np.ndarray], np.ndarray],
+                 per_axis: int = DENSE_CHECK) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A dense check of the leaves ``rows``: ``codes`` at a grid of ``per_axis`` points per
+    axis over each closed box, reduced per leaf.
+
+    Parameters
+    ----------
+    fw : ForceWorkspace
+        The leaves' FW.
+    rows : numpy.ndarray
+        Leaf indices (K,).
+    codes : callable
+        ``codes(q)`` for q (B, P, n) (rad): (B, P) non-negative ints, 0 where feasible,
+        otherwise bit flags of what is violated.
+    per_axis : int
+        Points per axis and leaf (faces and corners included).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (K,) each: every point feasible, no point feasible, the bitwise or of the codes.
+    """
     u = np.linspace(0.0, 1.0, per_axis)
     frac = np.stack(np.meshgrid(*[u] * fw.model.dim, indexing="ij"), axis=-1)
     frac = frac.reshape(-1, fw.model.dim)
     all_f = np.zeros(rows.size, dtype=bool)
     all_i = np.zeros(rows.size, dtype=bool)
+    seen = np.zeros(rows.size, dtype=np.int64)
     lo, hi = fw.lo[rows], fw.hi[rows]
     batch = max(1, CHUNK // frac.shape[0])
     for s in range(0, rows.size, batch):
         q = lo[s:s + batch, None, :] + frac[None] * (hi - lo)[s:s + batch, None, :]
-        f = margin.feasible(fw.model, q)
-        all_f[s:s + batch] = f.all(axis=1)
-        all_i[s:s + batch] = ~f.any(axis=1)
+        c = np.asarray(codes(q), dtype=np.int64)
+        all_f[s:s + batch] = (c == 0).all(axis=1)
+        all_i[s:s + batch] = (c != 0).all(axis=1)
+        seen[s:s + batch] = np.bitwise_or.reduce(c, axis=1)
+    return all_f, all_i, seen
+
+
+def dense_uniform(fw: ForceWorkspace, rows: np.ndarray,
+                  per_axis: int = DENSE_CHECK) -> tuple[np.ndarray, np.ndarray]:
+    """Which leaves ``rows`` are feasible / infeasible at every point of a dense check: a
+    grid of ``per_axis`` points per axis over each closed box (label
+    :func:`margin.feasible`). Two (len(rows),) bools."""
+    all_f, all_i, _ = dense_reduce(
+        fw, rows, lambda q: ~margin.feasible(fw.model, q), per_axis)
     return all_f, all_i
 
 
-def tree_accuracy(fw: ForceWorkspace, ref: Reference) -> Accuracy:
+def tree_accuracy(fw: ForceWorkspace, ref: Reference,
+                  dense: tuple[np.ndarray, np.ndarray] | None = None) -> Accuracy:
     """Accuracy of an FW's leaf labels against the reference, with its coverage of the true
-    feasible area and the mixed area a sound test could still decide."""
+    feasible area and the mixed area a sound test could still decide.
+
+    Parameters
+    ----------
+    fw : ForceWorkspace
+        The FW.
+    ref : Reference
+        Its dense reference.
+    dense : tuple of numpy.ndarray, optional
+        The dense check of the mixed leaves (in leaf order), every point feasible and no
+        point feasible, as :func:`dense_uniform` (which runs if not given) returns them;
+        given where the truth is not :func:`margin.feasible` (the world benchmark).
+
+    Returns
+    -------
+    Accuracy
+        Every measure, coverage and bounds included.
+    """
     leaf = np.concatenate([fw.locate(ref.points[s:s + CHUNK])
                            for s in range(0, ref.points.shape[0], CHUNK)])
     n_feas, n_all = _mixed_counts(leaf, fw.label, ref)
@@ -210,7 +264,7 @@ def tree_accuracy(fw: ForceWorkspace, ref: Reference) -> Accuracy:
     total = int(ref.feasible.sum())
     proven = int((ref.feasible & (fw.label[leaf] == FEASIBLE)).sum())
     mixed = np.nonzero(fw.label == MIXED)[0]
-    all_f, all_i = dense_uniform(fw, mixed)
+    all_f, all_i = dense if dense is not None else dense_uniform(fw, mixed)
     vol = np.prod(fw.side(fw.level[mixed]), axis=-1)
     in_f = np.zeros(fw.n_leaves, dtype=bool)
     in_f[mixed[all_f]] = True

@@ -8,6 +8,7 @@ import math
 from fws_planner.bench.reference import REFERENCE_FACTOR
 from fws_planner.bench.results import BenchReport, find_row, jsonable
 from fws_planner.bench.tables import format_table, outcome_counts
+from fws_planner.bench.world_tables import world_section
 
 
 def _build_section(rep: BenchReport) -> list[str]:
@@ -170,6 +171,7 @@ def format_report(rep: BenchReport) -> str:
     parts += _memory_section(rep)
     parts += _paths_section(rep)
     parts += _brackets_section(rep)
+    parts += world_section(rep.world)
     parts.append("\nTargets")
     parts.append(format_table(["target", "wanted", "measured", "met"],
                               [[t.name, t.target, t.measured, t.met] for t in rep.targets]))

@@ -14,11 +14,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from fws_planner.bench.config import BenchConfig
+
+if TYPE_CHECKING:
+    from fws_planner.bench.world import WorldResult
 
 
 @dataclass(frozen=True)
@@ -366,6 +369,7 @@ class BenchReport:
     paths: tuple[PathRow, ...] = ()
     paths_info: dict[str, Any] | None = None
     brackets: tuple[BracketRow, ...] = ()
+    world: WorldResult | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The ``--json`` document: full tables plus ``summary``."""
@@ -382,6 +386,7 @@ class BenchReport:
             "memory": [asdict(r) for r in self.memory],
             "paths": {**(self.paths_info or {}), "rows": [asdict(r) for r in self.paths]},
             "brackets": [asdict(r) for r in self.brackets],
+            "world": self.world.to_dict() if self.world is not None else None,
             "targets": [asdict(t) for t in self.targets],
             "summary": self.summary,
             "seconds": self.seconds,

@@ -24,6 +24,7 @@ from fws_planner.bench.planning import bench_planning
 from fws_planner.bench.results import BenchReport, BuildRow, MemoryRow
 from fws_planner.bench.summary import summarise, targets
 from fws_planner.bench.throughput import bench_throughput
+from fws_planner.bench.world import bench_world
 from fws_planner.core.progress import progress_bar
 
 
@@ -46,7 +47,7 @@ def run_benchmarks(cfg: BenchConfig, progress: bool = False) -> BenchReport:
     t_start = time.perf_counter()
     machine = machine_info()
     mem_tables = tuple(dict.fromkeys(cfg.tables + (cfg.plan_table,))) if cfg.memory else ()
-    steps = len(cfg.tables) * len(cfg.depths) + 5 + len(mem_tables)
+    steps = len(cfg.tables) * len(cfg.depths) + 5 + len(mem_tables) + int(cfg.world)
     bar = progress_bar(steps, enabled=progress, unit="step")
 
     def step(text: str) -> None:
@@ -79,6 +80,11 @@ def run_benchmarks(cfg: BenchConfig, progress: bool = False) -> BenchReport:
     step("design brackets")
     brackets = bench_brackets(cfg)
     done()
+    world = None
+    if cfg.world:
+        step("world")
+        world = bench_world(cfg, progress=step)
+        done()
     memory: list[MemoryRow] = []
     for t in mem_tables:
         step(f"memory {t} depth {cfg.deepest}")
@@ -86,10 +92,10 @@ def run_benchmarks(cfg: BenchConfig, progress: bool = False) -> BenchReport:
         done()
     if bar is not None:
         bar.close()
-    summary = summarise(cfg, build, plan_summary, memory, pairs, paths, brackets)
+    summary = summarise(cfg, build, plan_summary, memory, pairs, paths, brackets, world)
     machine["loadavg_end"] = load_average()
     return BenchReport(cfg, machine, tuple(build), tuple(throughput), tuple(pairs),
                        tuple(plan_summary), plan_info, tuple(memory),
                        tuple(targets(cfg, summary, pairs, build)), summary,
                        time.perf_counter() - t_start, tuple(paths), paths_info,
-                       tuple(brackets))
+                       tuple(brackets), world)

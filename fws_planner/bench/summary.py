@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import statistics
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fws_planner.bench.config import BenchConfig
 from fws_planner.bench.results import (
@@ -18,6 +18,10 @@ from fws_planner.bench.results import (
     Target,
     find_row,
 )
+from fws_planner.bench.world_tables import world_summary, world_targets
+
+if TYPE_CHECKING:
+    from fws_planner.bench.world import WorldResult
 
 #: Coverage of the true feasible area wanted per depth (issue 12).
 COVERAGE_TARGETS = {6: 0.75, 7: 0.90, 8: 0.94}
@@ -57,7 +61,8 @@ def _min_or_none(xs: Sequence[float]) -> float | None:
 def summarise(cfg: BenchConfig, build: Sequence[BuildRow], plan: Sequence[PlanSummary],
               memory: Sequence[MemoryRow], pairs: Sequence[PairResult] = (),
               paths: Sequence[PathRow] = (),
-              brackets: Sequence[BracketRow] = ()) -> dict[str, Any]:
+              brackets: Sequence[BracketRow] = (),
+              world: WorldResult | None = None) -> dict[str, Any]:
     """The ``summary`` object at the deepest depth covered (worst case over tables).
 
     Returns
@@ -66,7 +71,8 @@ def summarise(cfg: BenchConfig, build: Sequence[BuildRow], plan: Sequence[PlanSu
         Speed-ups (wall and CPU time ratios, the smallest over the tables), false-feasible
         cells of the default test, success rates, the largest retained FW size (MB); per
         depth the worst coverage and decidable mixed area; path quality against the dense
-        grid; the design brackets.
+        grid; the design brackets; the world benchmark's keys
+        (:func:`~fws_planner.bench.world_tables.world_summary`).
     """
     depth = cfg.deepest
     ratios, false_feas = _build_ratios(cfg, build, depth)
@@ -91,6 +97,7 @@ def summarise(cfg: BenchConfig, build: Sequence[BuildRow], plan: Sequence[PlanSu
         **_label_summary(cfg, build),
         **_path_summary(pairs, paths, cfg.planning_depth),
         **_bracket_summary(brackets),
+        **world_summary(world),
     }
 
 
@@ -203,7 +210,8 @@ def targets(cfg: BenchConfig, summary: dict[str, Any], pairs: Sequence[PairResul
     out.append(Target("fw_mb", "< 20 MB at depth 8",
                       f"{mb:.2f} MB{at}" if mb is not None else "n/a",
                       None if mb is None else mb < 20))
-    return out + label_targets(summary, build) + quality_targets(summary)
+    return (out + label_targets(summary, build) + quality_targets(summary)
+            + world_targets(summary))
 
 
 def label_targets(summary: dict[str, Any], build: Sequence[BuildRow]) -> list[Target]:

@@ -29,7 +29,12 @@ SUMMARY_KEYS = {"depth", "speedup_vs_grid_lp", "speedup_vs_paper", "false_feasib
                 "uniform_mixed_area_by_depth", "build_seconds_by_depth", "fw_certified_rate",
                 "margin_cost_ratio_max", "margin_cost_ratio_median", "ab_margin_cost_ratio",
                 "bottleneck_vs_ompl", "bottleneck_vs_maximin_min", "bracket_ratio_by_depth",
-                "brackets_hold_truth"}
+                "brackets_hold_truth",
+                # issue 18
+                "world_depth", "world_coverage_min", "world_coverage_bound_min",
+                "world_coverage", "world_obstacles_coverage_min", "world_wrong_labels",
+                "world_cost_ratio", "world_cost_ratio_solid_max", "solid_removed_share",
+                "ab_solid_refused"}
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +47,7 @@ def test_tiny_run_json_structure(tiny_report):
     doc = json.loads(json.dumps(tiny_report.to_dict()))
     assert SUMMARY_KEYS <= set(doc["summary"])
     for key in ("config", "machine", "build", "throughput", "planning", "memory", "targets",
-                "paths", "brackets"):
+                "paths", "brackets", "world"):
         assert key in doc
     s = doc["summary"]
     assert s["depth"] == 3
@@ -64,6 +69,18 @@ def test_tiny_run_json_structure(tiny_report):
     assert 0 <= default["decidable_mixed_area"] <= default["unresolved_area"] + 1e-9
     assert s["brackets_hold_truth"] is True
     assert {b["table"] for b in doc["brackets"]} == {"table1"}
+    # the world benchmark: table1 with solid walls and table2 with the example obstacles,
+    # both poses; no wrong label; solid walls refuse the paper's A -> B in both poses
+    w = doc["world"]
+    assert w["depth"] == 3 and s["world_wrong_labels"] == 0
+    assert {(r["table"], r["pose"], r["world"]) for r in w["coverage"]} == {
+        ("table1", 1, "solid"), ("table1", 2, "solid"), ("table2", 1, "solid+obstacles"),
+        ("table2", 2, "solid+obstacles")}
+    assert 0 <= s["world_coverage_min"] <= s["world_coverage_bound_min"] <= 1
+    assert 0 < s["solid_removed_share"]["table1/pose1"] < 1
+    assert s["world_cost_ratio"] > 0 and s["ab_solid_refused"] is True
+    assert {t["name"] for t in doc["targets"]} >= {"world_coverage_depth_3",
+                                                   "world_wrong_labels", "world_cost_ratio"}
 
 
 def test_tiny_run_invariants(tiny_report):
@@ -93,6 +110,21 @@ def test_tiny_run_invariants(tiny_report):
     assert "Targets" in text and "summary:" in text
     md = bench.markdown_tables(tiny_report.to_dict())
     assert md.count("| default |") == 1 and "`summary`" in md
+    assert "| table2 | 1 | solid+obstacles |" in md and "7. The robot in its world" in text
+
+
+def test_every_benchmark_but_the_world_one_runs_in_the_papers_world():
+    """Issue 18: the existing rows keep measuring the paper's world (no walls, no
+    obstacles), whatever the parameters' default world."""
+    for table in ("table1", "table2", "table3"):
+        for pose in (1, 2):
+            p = bench.model_of(table, pose).params
+            assert not p.solid_walls and not p.obstacles and not p.has_geometry
+            assert p == bench.params_of(table).paper_world()
+    solid = bench.params_of("table2", "solid")
+    assert solid.solid_walls and solid.paper_world() == bench.params_of("table2")
+    with pytest.raises(ValueError):
+        bench.params_of("table2", "moon")
 
 
 def test_dense_maximin_agrees_with_the_planner_widest_path():
