@@ -20,6 +20,8 @@ need not be wrapped (a segment may cross the +-pi seam).
   touches is feasible (the box holds every point the exact piece can reach, so this is
   sound and only conservative; it settles the common case of a path through the corner
   of four feasible cells, vectorised); otherwise it is re-checked exactly;
+* :func:`certify_by_boxes` - a segment that leaves the feasible leaves (a start or goal in
+  a mixed leaf), proven by boxes of its own that the cell tests label feasible;
 * :func:`certify_reference` - exact rational arithmetic (``fractions.Fraction``), one
   segment and one piece at a time, each piece tested at its rational midpoint. The tests
   hold the two to the same answer.
@@ -47,6 +49,7 @@ import numpy as np
 from fws_planner.planning.cells import PlannerCells, planner_cells
 
 if TYPE_CHECKING:
+    from fws_planner.core.robot import RobotModel
     from fws_planner.core.tree import ForceWorkspace
 
 #: Pieces closer than this (grid units) to a cell boundary are re-checked exactly.
@@ -229,3 +232,42 @@ def certify_reference(fw: ForceWorkspace, a: np.ndarray, b: np.ndarray) -> np.nd
     a = np.atleast_2d(np.asarray(a, dtype=float))
     b = np.atleast_2d(np.asarray(b, dtype=float))
     return np.array([_certify_one(fw, a[i], b[i]) for i in range(a.shape[0])], dtype=bool)
+
+
+#: Pieces an attach segment is cut into for :func:`certify_by_boxes`.
+BOX_PIECES = 16
+#: Levels of sub-boxes the cell tests may use on each piece's box.
+BOX_REFINE = 3
+
+
+def certify_by_boxes(model: RobotModel, a: np.ndarray, b: np.ndarray,
+                     pieces: int = BOX_PIECES, levels: int = BOX_REFINE) -> bool:
+    """Whether the segment a -> b (rad) is proven feasible by boxes of its own.
+
+    For a segment that leaves the feasible leaves (a start or goal in a mixed leaf): it is
+    cut into ``pieces`` equal parts, and the bounding box of each part is labelled by the
+    cell tests (:func:`~fws_planner.core.celltests.classify`, every limit including the
+    geometric ones, then :func:`~fws_planner.core.celltests.refine` ``levels`` deep). Each
+    box holds its part of the segment, so the segment is feasible along its whole length
+    when every box is proven feasible.
+
+    Examples
+    --------
+    >>> from fws_planner import ClimberParams, PlanarClimber
+    >>> m = PlanarClimber(ClimberParams.from_name("table2"))
+    >>> q = m.ik_body(np.array([0.65, 0.45]))
+    >>> certify_by_boxes(m, q, q + 0.01), certify_by_boxes(m, q, q + 3.0)
+    (True, False)
+    """
+    from fws_planner.core import celltests
+    from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
+
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    t = np.linspace(0.0, 1.0, int(pieces) + 1)
+    pts = a[None, :] + t[:, None] * (b - a)[None, :]
+    lo, hi = np.minimum(pts[:-1], pts[1:]), np.maximum(pts[:-1], pts[1:])
+    lab, _ = celltests.classify(model, lo, hi)
+    mixed = np.nonzero(lab == MIXED)[0]
+    if mixed.size and levels > 0 and not (lab == INFEASIBLE).any():
+        lab[mixed] = celltests.refine(model, lo[mixed], hi[mixed], levels)[0]
+    return bool((lab == FEASIBLE).all())

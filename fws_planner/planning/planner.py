@@ -29,8 +29,9 @@ maximises the margin, and d* (N). Angles are unwrapped along the path: a path ac
 
 A start or goal lying in an unresolved (mixed) leaf but feasible itself is joined to a
 nearby feasible leaf by a straight segment checked pointwise (d* > 0, reach, joint
-ranges) at dense samples; those segments are reported as ``"sampled"`` (the only
-segments of a path that are not certified by cells). Failures raise
+ranges, geometry) at dense samples, then certified if it can be by boxes of its own
+(``"boxes"``); those it cannot be are reported as ``"sampled"`` (the only segments of a
+path that are not certified). Failures raise
 :class:`~fws_planner.exceptions.PlanningError` with ``reason`` ``start_infeasible``,
 ``goal_infeasible`` or ``no_connection`` and a message naming the constraints that bind
 at the refused configuration.
@@ -63,7 +64,7 @@ from fws_planner.core.tree import binding_name, obstacle_name
 from fws_planner.exceptions import InputError, ParameterError, PlanningError
 from fws_planner.planning import graph as fwgraph
 from fws_planner.planning.cells import PlannerCells, planner_cells
-from fws_planner.planning.certify import certify
+from fws_planner.planning.certify import certify, certify_by_boxes
 from fws_planner.planning.finegrid import GRID_LEVEL
 from fws_planner.planning.objective import Objective, path_cost, segment_costs
 from fws_planner.planning.refine import (
@@ -92,11 +93,11 @@ DEFAULT_SPACING = 0.05
 WEIGHTS = ("distance", "margin", "bottleneck")
 #: How each segment of a path was checked: exactly against the feasible cells, or (an
 #: attach segment of an endpoint in a mixed leaf) pointwise at dense samples.
-CHECK_CELLS, CHECK_SAMPLED = "cells", "sampled"
+CHECK_CELLS, CHECK_BOXES, CHECK_SAMPLED = "cells", "boxes", "sampled"
 
-__all__ = ["CHECK_CELLS", "CHECK_SAMPLED", "DEFAULT_SPACING", "WEIGHTS", "PlannedPath",
-           "attach", "blocking_constraints", "cell_path_reference", "make_waypoints", "plan",
-           "resolve_body", "verify_path"]
+__all__ = ["CHECK_BOXES", "CHECK_CELLS", "CHECK_SAMPLED", "DEFAULT_SPACING", "WEIGHTS",
+           "PlannedPath", "attach", "blocking_constraints", "cell_path_reference",
+           "make_waypoints", "plan", "resolve_body", "verify_path"]
 
 
 # --------------------------------------------------------------------------- results
@@ -118,7 +119,9 @@ class PlannedPath:
         attach segments of a start or goal in a mixed leaf, checked pointwise at dense
         samples: the continuous polyline is feasible.
     segment_checks: per segment (len(waypoints) - 1 entries), ``"cells"`` (certified by the
-        feasible cells) or ``"sampled"`` (an attach segment, dense pointwise check).
+        feasible cells), ``"boxes"`` (an attach segment certified by boxes of its own that
+        the cell tests prove feasible, :func:`~.certify.certify_by_boxes`) or ``"sampled"``
+        (an attach segment only checked pointwise, densely).
     cost: the path's cost under its own weight (m), measured along the path
         (:func:`~fws_planner.planning.objective.path_cost`).
 
@@ -156,8 +159,9 @@ class PlannedPath:
 
     @property
     def fully_certified(self) -> bool:
-        """Every segment is certified by the feasible cells (none merely sampled)."""
-        return self.certified and all(c == CHECK_CELLS for c in self.segment_checks)
+        """Every segment is certified, by the feasible cells or by boxes of its own (none
+        merely sampled)."""
+        return self.certified and all(c != CHECK_SAMPLED for c in self.segment_checks)
 
     def __repr__(self) -> str:
         adjusted = ", goal_adjusted=True" if self.goal_adjusted else ""
@@ -564,7 +568,8 @@ def _finish(fw: ForceWorkspace, head: np.ndarray, core: np.ndarray, tail: np.nda
             return None
         if not np.all(pointwise_margin(fw.model, _dense(qs[i:i + 2], cells.step / 2)) > 0):
             return None
-        checks[i] = CHECK_SAMPLED
+        checks[i] = CHECK_BOXES if certify_by_boxes(fw.model, qs[i], qs[i + 1]) else \
+            CHECK_SAMPLED
     min_d = verify_path(fw.model, qs)
     if not min_d > 0:
         return None

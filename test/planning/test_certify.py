@@ -90,11 +90,14 @@ def test_every_segment_of_a_plan_is_certified(fw2, weight):
     assert doc["cost"] > 0
 
 
-def test_a_start_in_a_mixed_leaf_is_attached_by_a_sampled_segment(fw2):
+def test_a_start_in_a_mixed_leaf_is_attached_by_a_checked_segment(fw2):
+    """The attach segment leaves the feasible leaves: certified by boxes of its own where
+    the cell tests prove them feasible ("boxes"), else only sampled densely ("sampled")."""
     model = fw2.model
     rng = np.random.default_rng(4)
     mixed = np.nonzero(fw2.label == 2)[0]
     goal = resolve_body(fw2, A_BODY)
+    seen = set()
     for leaf in rng.permutation(mixed):
         q = fw2.lo[leaf] + rng.uniform(0.3, 0.7, 2) * (fw2.hi[leaf] - fw2.lo[leaf])
         if not margin.feasible(model, q[None])[0]:
@@ -103,12 +106,22 @@ def test_a_start_in_a_mixed_leaf_is_attached_by_a_sampled_segment(fw2):
             p = plan(fw2, q, goal, weight="margin")
         except PlanningError:
             continue
-        assert p.certified and not p.fully_certified
-        assert p.segment_checks[0] == "sampled" and p.stats["sampled_segments"] >= 1
-        assert set(p.segment_checks[p.stats["sampled_segments"]:]) == {"cells"}
+        first = p.segment_checks[0]
+        assert p.certified and first in ("boxes", "sampled")
+        assert p.fully_certified == ("sampled" not in p.segment_checks)
+        # only the head attaches (the goal lies in a feasible leaf): the rest is cells
+        last = max(i for i, c in enumerate(p.segment_checks) if c != "cells")
+        assert 0 < p.stats["sampled_segments"] + p.segment_checks.count("boxes") <= last + 1
+        assert set(p.segment_checks[last + 1:]) == {"cells"} and last < len(p.qs) // 2
         assert verify_path(model, p.qs) > 0
-        return
-    pytest.fail("no attachable start in a mixed leaf")
+        if first == "boxes":  # the boxes hold: dense samples of the segment are feasible
+            t = np.linspace(0, 1, 200)[:, None]
+            assert margin.feasible(model, p.qs[0] + t * (p.qs[1] - p.qs[0])).all()
+        seen.add(first)
+        if seen == {"boxes", "sampled"}:
+            return
+    assert seen, "no attachable start in a mixed leaf"
+    assert "boxes" in seen   # most attach segments are proven
 
 
 def test_certified_path_across_the_seam():
