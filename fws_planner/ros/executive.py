@@ -34,6 +34,7 @@ import numpy as np
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetMap
 
+from fws_planner.core.bodyspace import FREE, OBSTACLE, UNRESOLVED
 from fws_planner.planning.stance import WORLD
 from fws_planner.ros import runtime
 from fws_planner.ros.client import PlannerClient
@@ -393,7 +394,7 @@ def save_map_png(grid: OccupancyData, png: str | Path, title: str,
     from fws_planner.viz import palette
     from fws_planner.viz.figure_file import save_figure
 
-    _out_of_reach, obstacle, free, mixed = palette.CATEGORY_COLOURS
+    obstacle, free, mixed = (palette.CATEGORY_COLOURS[c] for c in (OBSTACLE, FREE, UNRESOLVED))
     colours = (mixed, free, obstacle)  # -1, 0, 1..100
     names = ("mixed / unknown (-1)", "feasible (0)", "obstacle or out of reach (100)")
     ny, nx = grid.data.shape
