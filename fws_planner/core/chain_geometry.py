@@ -60,14 +60,14 @@ LIMB_PAIRS = ((0, 2), (0, 3), (1, 3))
 
 @dataclass(frozen=True)
 class Scene:
-    """Every obstacle of a world as one set of triangles, boundary edges and chords (m),
-    each row tagged with its obstacle's index k: one vectorised call covers them all."""
+    """Every obstacle of a world as one set of triangles and boundary edges (m), each row
+    tagged with its obstacle's index k, and the pieces the cell test uses: one vectorised
+    call covers them all."""
 
     triangles: np.ndarray    # (T, 3, 2)
     edges: np.ndarray        # (E, 2, 2)
     edge_owner: np.ndarray   # (E,)
     triangle_owner: np.ndarray  # (T,)
-    chords: np.ndarray       # (C, 2, 2)
     bounds: np.ndarray       # (4,) xmin, ymin, xmax, ymax of all
     edge_boxes: np.ndarray   # (E, 4) bounding box of each edge
     triangle_boxes: np.ndarray  # (T, 4) bounding box of each triangle
@@ -111,7 +111,6 @@ def scene(obstacles: tuple[Obstacle, ...], r: float = 0.0) -> Scene:
     """The :class:`Scene` of ``obstacles`` for links of radius ``r`` (m), built once."""
     tris = np.concatenate([o.triangles for o in obstacles])
     edges = np.concatenate([o.edges for o in obstacles])
-    chords = np.concatenate([o.chords for o in obstacles])
     t_own = np.concatenate([np.full(o.triangles.shape[0], k) for k, o in enumerate(obstacles)])
     e_own = np.concatenate([np.full(o.edges.shape[0], k) for k, o in enumerate(obstacles)])
     pts = edges.reshape(-1, 2)
@@ -120,7 +119,7 @@ def scene(obstacles: tuple[Obstacle, ...], r: float = 0.0) -> Scene:
     hulls, convex = _hulls(obstacles)
     pieces = [hulls[k:k + 1] if convex[k] else o.triangles for k, o in enumerate(obstacles)]
     owner = np.concatenate([np.full(len(pc), k) for k, pc in enumerate(pieces)])
-    return Scene(tris, edges, e_own, t_own, chords, bounds, geo.aabb(edges), geo.aabb(tris),
+    return Scene(tris, edges, e_own, t_own, bounds, geo.aabb(edges), geo.aabb(tris),
                  grown_tris, grown_chords, None if all(convex) else hulls,
                  _padded(pieces), owner)
 
