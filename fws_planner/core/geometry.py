@@ -238,10 +238,15 @@ def hulls_clear_of_triangles(A: np.ndarray, B: np.ndarray, tris: np.ndarray, r: 
     for s in range(0, m_idx.size, CHUNK):
         mi, ti = m_idx[s:s + CHUNK], t_idx[s:s + CHUNK]
         Sp, Vp = S[mi], tris[ti]
-        # the triangle's own edge normals first (cheap, and enough for most pairs), then
-        # every candidate axis for the rest
-        sep = _separated(Sp, Vp, _sat_axes(Sp, Vp, 0, None, False, A.shape[1]), r)
-        rest = np.nonzero(~sep)[0]
+        # the piece's own edge normals and the link's normal first (cheap, and enough for
+        # most pairs), then every candidate axis for the rest, unless the segment between
+        # the boxes' centres (which the hull holds) meets the piece: along these axes, which
+        # decide exactly whether a segment meets a convex polygon, nothing separates it
+        axes = _sat_axes(Sp, Vp, 0, None, False, A.shape[1])
+        sep = _separated(Sp, Vp, axes, r)
+        centres = np.stack([Sp[:, :A.shape[1]].mean(axis=1), Sp[:, A.shape[1]:].mean(axis=1)],
+                           axis=1)
+        rest = np.nonzero(~sep & _separated(centres, Vp, axes, 0.0))[0]
         if rest.size:
             Sr, Vr = Sp[rest], Vp[rest]
             sep[rest] = _separated(Sr, Vr, _sat_axes(Sr, Vr, A.shape[1], None, r > 0), r)
@@ -305,6 +310,11 @@ def always_crosses_chords(A: np.ndarray, B: np.ndarray, chords: np.ndarray) -> n
     b_lo, b_hi = side(B)
     apart = ((a_lo > EPS) & (b_hi < -EPS)) | ((a_hi < -EPS) & (b_lo > EPS))
     m_idx, c_idx = np.nonzero(apart)
+    # and the segment between the boxes' centres must cross the chord (else some link
+    # position does not)
+    ca, cb = A.mean(axis=1)[m_idx], B.mean(axis=1)[m_idx]
+    keep = segments_meet(ca, cb, chords[c_idx, 0], chords[c_idx, 1])
+    m_idx, c_idx = m_idx[keep], c_idx[keep]
     for s in range(0, m_idx.size, CHUNK):
         mi, ci = m_idx[s:s + CHUNK], c_idx[s:s + CHUNK]
         cross = always_cross(A[mi], B[mi], chords[ci, 0][:, None, :], chords[ci, 1][:, None, :])
