@@ -260,9 +260,11 @@ def stencil_feasible(model: RobotModel, lo: np.ndarray, hi: np.ndarray,
         live = np.nonzero(geometry != INFEASIBLE)[0]
         if live.size:
             out[live] = margin.feasible(model, pts[live], geometry=False)
-        rest = np.nonzero((geometry != INFEASIBLE) & (geometry != FEASIBLE))[0]
-        if rest.size:
-            out[rest] &= geometry_ok(model, pts[rest])
+        # the geometry of the points of geometrically mixed boxes, where nothing else fails
+        rest = (geometry != INFEASIBLE) & (geometry != FEASIBLE)
+        i, j = np.nonzero(rest[:, None] & out)
+        if i.size:
+            out[i, j] = geometry_ok(model, pts[i, j])
         return out
 
 

@@ -246,13 +246,19 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
         live = np.nonzero(~bad & ~undefined)[0]
         if p.obstacles and live.size:
             sc = scene(p.obstacles, r)
-            # the four links of every live box in one call: ends as corner sets of four
+            # only boxes whose whole chain comes near an obstacle: the others are clear
+            chain = np.concatenate([c[live] for c in corners], axis=1)
+            close = live[geo.boxes_near(geo.aabb(chain), sc.bounds, r)]
+            # the four links of every such box in one call: ends as corner sets of four
             # (a fixed contact's point repeated)
-            n = live.size
-            a = np.concatenate([np.broadcast_to(A[live], (n, 4, 2)) for A, _ in links])
-            b = np.concatenate([np.broadcast_to(B[live], (n, 4, 2)) for _, B in links])
-            clear = geo.hulls_clear_of_triangles(a, b, sc.pieces, r, sc.hulls,
-                                                 sc.piece_owner)
+            n = close.size
+            a = np.concatenate([np.broadcast_to(A[close], (n, 4, 2)) for A, _ in links])
+            b = np.concatenate([np.broadcast_to(B[close], (n, 4, 2)) for _, B in links])
+            # clearance is worth proving only where the walls have not left the box mixed
+            prove = np.tile(label[close] == FEASIBLE, 4)
+            clear = np.zeros(4 * n, dtype=bool)
+            clear[prove] = geo.hulls_clear_of_triangles(a[prove], b[prove], sc.pieces, r,
+                                                        sc.hulls, sc.piece_owner)
             touch = np.zeros(4 * n, dtype=bool)
             near = np.nonzero(~clear)[0]
             if near.size:
@@ -261,9 +267,9 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
                 touch[knee] |= _inside_some_triangle(b[knee], sc.grown_triangles)
             free = clear.reshape(4, n).all(axis=0)
             hit = touch.reshape(4, n).any(axis=0)
-            label[live[~free]] = MIXED
-            bad[live[hit]] = True
-            live = live[~hit]
+            label[close[~free]] = MIXED
+            bad[close[hit]] = True
+            live = np.setdiff1d(live, close[hit], assume_unique=True)
         if p.limbs_share_plane and live.size:
             free = np.ones(live.size, dtype=bool)
             hit = np.zeros(live.size, dtype=bool)
@@ -296,8 +302,13 @@ def _corner_sets(J1, X2, J3, p: ClimberParams, M: int) -> list[np.ndarray]:
 def _inside_some_triangle(corners: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """Whether a joint box (corners (M, 4, 2)) lies wholly in one triangle (convex: its
     four corners do): (M,) bool."""
-    inside = geo.points_in_triangles(corners, tris)    # (M, 4, T)
-    return inside.all(axis=1).any(axis=-1)
+    hit = np.zeros(corners.shape[0], dtype=bool)
+    i, j = np.nonzero(geo.boxes_near(geo.aabb(corners)[:, None, :], geo.aabb(tris)[None, :, :],
+                                     0.0))
+    if i.size:
+        inside = geo.point_in_triangle(corners[i], tris[j][:, None])   # (pairs, 4)
+        hit[i[inside.all(axis=1)]] = True
+    return hit
 
 
 def binding_reference(J1: np.ndarray, X2: np.ndarray, J3: np.ndarray,

@@ -194,6 +194,14 @@ def _sat_axes(S: np.ndarray, V: np.ndarray, half: int, v_half: int | None,
     return np.concatenate(parts, axis=1)
 
 
+def _centre(S: np.ndarray) -> np.ndarray:
+    """Mean (P, 2) of point sets (P, k, 2), by a loop over the few points."""
+    c = S[:, 0]
+    for k in range(1, S.shape[1]):
+        c = c + S[:, k]
+    return c / S.shape[1]
+
+
 def aabb(S: np.ndarray) -> np.ndarray:
     """(..., 4): xmin, ymin, xmax, ymax of point sets (..., k, 2) (a loop over the few points:
     numpy reduces a short axis slowly)."""
@@ -244,8 +252,7 @@ def hulls_clear_of_triangles(A: np.ndarray, B: np.ndarray, tris: np.ndarray, r: 
         # decide exactly whether a segment meets a convex polygon, nothing separates it
         axes = _sat_axes(Sp, Vp, 0, None, False, A.shape[1])
         sep = _separated(Sp, Vp, axes, r)
-        centres = np.stack([Sp[:, :A.shape[1]].mean(axis=1), Sp[:, A.shape[1]:].mean(axis=1)],
-                           axis=1)
+        centres = np.stack([_centre(Sp[:, :A.shape[1]]), _centre(Sp[:, A.shape[1]:])], axis=1)
         rest = np.nonzero(~sep & _separated(centres, Vp, axes, 0.0))[0]
         if rest.size:
             Sr, Vr = Sp[rest], Vp[rest]
@@ -298,21 +305,28 @@ def always_crosses_chords(A: np.ndarray, B: np.ndarray, chords: np.ndarray) -> n
     hit = np.zeros(M, dtype=bool)
     if chords.shape[0] == 0 or M == 0:
         return hit
+    # only chords within the link's bounding box can be crossed by it
+    S = np.concatenate([A, B], axis=1)
+    m_idx, c_idx = np.nonzero(boxes_near(aabb(S)[:, None, :], aabb(chords)[None, :, :], 0.0))
     # first the cheap half: the chord's line must separate the two boxes
-    s1, s2 = chords[:, 0], chords[:, 1]
-    ex, ey = (s2 - s1)[:, 0], (s2 - s1)[:, 1]
+    s1, e = chords[c_idx, 0], chords[c_idx, 1] - chords[c_idx, 0]
 
     def side(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        v = ex * (X[:, :, None, 1] - s1[:, 1]) - ey * (X[:, :, None, 0] - s1[:, 0])
-        return v.min(axis=1), v.max(axis=1)     # (M, C)
+        """Extremes over the corners of X (pairs, k, 2) of the side of the chord's line."""
+        lo = hi = None
+        for k in range(X.shape[1]):
+            v = e[:, 0] * (X[:, k, 1] - s1[:, 1]) - e[:, 1] * (X[:, k, 0] - s1[:, 0])
+            lo = v if lo is None else np.minimum(lo, v)
+            hi = v if hi is None else np.maximum(hi, v)
+        return lo, hi
 
-    a_lo, a_hi = side(A)
-    b_lo, b_hi = side(B)
+    a_lo, a_hi = side(A[m_idx])
+    b_lo, b_hi = side(B[m_idx])
     apart = ((a_lo > EPS) & (b_hi < -EPS)) | ((a_hi < -EPS) & (b_lo > EPS))
-    m_idx, c_idx = np.nonzero(apart)
+    m_idx, c_idx = m_idx[apart], c_idx[apart]
     # and the segment between the boxes' centres must cross the chord (else some link
     # position does not)
-    ca, cb = A.mean(axis=1)[m_idx], B.mean(axis=1)[m_idx]
+    ca, cb = _centre(A[m_idx]), _centre(B[m_idx])
     keep = segments_meet(ca, cb, chords[c_idx, 0], chords[c_idx, 1])
     m_idx, c_idx = m_idx[keep], c_idx[keep]
     for s in range(0, m_idx.size, CHUNK):
