@@ -46,6 +46,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fws_planner.core.angles import wrap_into
 from fws_planner.planning.cells import PlannerCells, planner_cells
 
 if TYPE_CHECKING:
@@ -263,6 +264,12 @@ def certify_by_boxes(model: RobotModel, a: np.ndarray, b: np.ndarray,
     from fws_planner.core.robot import FEASIBLE, INFEASIBLE, MIXED
 
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        return False
+    # the same segment moved by whole periods so that it starts in the box (the model is
+    # periodic there: the same configurations, and bounded arguments for the intervals)
+    shift = wrap_into(model, a[None])[0] - a
+    a, b = a + shift, b + shift
     t = np.linspace(0.0, 1.0, int(pieces) + 1)
     pts = a[None, :] + t[:, None] * (b - a)[None, :]
     lo, hi = np.minimum(pts[:-1], pts[1:]), np.maximum(pts[:-1], pts[1:])
