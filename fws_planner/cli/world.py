@@ -30,7 +30,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from fws_planner.core.obstacles import covering, load_obstacles
+from fws_planner.core.obstacles import covered_place, load_obstacles
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import ParameterError
 
@@ -88,18 +88,13 @@ def check_contacts(params: ClimberParams, contacts: Sequence[Contact]) -> None:
     ParameterError
         Naming the first obstacle and the contact it covers.
     """
-    if not params.obstacles:
-        return
-    import shapely
-
     r = params.link_radius
-    for what, (x, y) in contacts:
-        ob = covering(params.obstacles, (x, y), r)
-        if ob is None:
-            continue
-        d = shapely.Polygon(ob.points).distance(shapely.Point(x, y))
-        where = (f"covers {what} at ({x:g}, {y:g}) m" if d == 0.0 else
-                 f"comes within {d:.3g} m of {what} at ({x:g}, {y:g}) m, closer than the "
-                 f"link radius {r:g} m")
-        raise ParameterError(f"obstacles.{ob.name}", (x, y),
-                             f"the obstacle {where}; no foot can stand there")
+    got = covered_place(params.obstacles, contacts, r)
+    if got is None:
+        return
+    ob, what, (x, y), d = got
+    where = (f"covers {what} at ({x:g}, {y:g}) m" if d == 0.0 else
+             f"comes within {d:.3g} m of {what} at ({x:g}, {y:g}) m, closer than the "
+             f"link radius {r:g} m")
+    raise ParameterError(f"obstacles.{ob.name}", (x, y),
+                         f"the obstacle {where}; no foot can stand there")

@@ -309,10 +309,30 @@ def covering(obstacles: Sequence[Obstacle], point: tuple[float, float],
              radius: float = 0.0) -> Obstacle | None:
     """The first obstacle that covers ``point`` (m): it lies inside or within ``radius``
     (m) of the polygon; None if none does."""
+    got = covered_place(obstacles, [("point", point)], radius)
+    return None if got is None else got[0]
+
+
+def covered_place(obstacles: Sequence[Obstacle],
+                  places: Sequence[tuple[str, tuple[float, float]]],
+                  radius: float = 0.0) -> tuple[Obstacle, str, tuple[float, float], float] | None:
+    """The first of the named ``places`` (m) an obstacle covers (the place lies inside it or
+    within ``radius`` m of it): (obstacle, name, place, distance m), or None.
+
+    Examples
+    --------
+    >>> ob = Obstacle("knob", ((0.0, 0.5), (0.1, 0.5), (0.0, 0.6)))
+    >>> got = covered_place((ob,), [("a hold", (0.0, 0.2)), ("a foot", (0.0, 0.55))])
+    >>> got[0].name, got[1], got[3]
+    ('knob', 'a foot', 0.0)
+    """
     import shapely
 
-    p = shapely.Point(point)
-    for o in obstacles:
-        if shapely.Polygon(o.points).distance(p) <= radius:
-            return o
+    polys = [shapely.Polygon(o.points) for o in obstacles]
+    for what, (x, y) in places:
+        p = shapely.Point(float(x), float(y))
+        for o, poly in zip(obstacles, polys):
+            d = float(poly.distance(p))
+            if d <= radius:
+                return o, what, (float(x), float(y)), d
     return None

@@ -38,7 +38,8 @@ from typing import Any
 import numpy as np
 from visualization_msgs.msg import MarkerArray
 
-from fws_planner.core.obstacles import Obstacle, covering
+from fws_planner.core.obstacles import Obstacle
+from fws_planner.core.obstacles import covered_place as first_covered
 from fws_planner.core.params import ClimberParams
 from fws_planner.exceptions import InputError, ParameterError
 from fws_planner.planning.holds import HoldSet
@@ -53,7 +54,7 @@ Place = tuple[str, tuple[float, float]]
 
 def covered_place(obstacles: Sequence[Obstacle], places: Sequence[Place],
                   radius: float) -> str | None:
-    """Which of ``places`` an obstacle covers (:func:`fws_planner.core.obstacles.covering`:
+    """Which of ``places`` an obstacle covers (:func:`fws_planner.core.obstacles.covered_place`:
     inside it or within ``radius`` m of it), as a phrase; None if none is.
 
     Parameters
@@ -65,15 +66,13 @@ def covered_place(obstacles: Sequence[Obstacle], places: Sequence[Place],
     radius : float
         ``robot.link_radius`` (m).
     """
-    if not obstacles:
+    got = first_covered(obstacles, places, radius)
+    if got is None:
         return None
-    for what, xy in places:
-        ob = covering(obstacles, (float(xy[0]), float(xy[1])), radius)
-        if ob is not None:
-            within = f" (within link_radius {radius:g} m)" if radius > 0 else ""
-            return (f"obstacle {ob.name!r} covers {what} at (x, z) = ({xy[0]:.4g}, "
-                    f"{xy[1]:.4g}) m{within}")
-    return None
+    ob, what, xy, _d = got
+    within = f" (within link_radius {radius:g} m)" if radius > 0 else ""
+    return (f"obstacle {ob.name!r} covers {what} at (x, z) = ({xy[0]:.4g}, "
+            f"{xy[1]:.4g}) m{within}")
 
 
 def stance_places(stance: Stance | None, L: float) -> list[Place]:

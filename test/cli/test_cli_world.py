@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from test_cli_gait_holds import HOLDS
 
 from fws_planner.cli import main
 from fws_planner.core.climber import PlanarClimber
@@ -29,14 +30,6 @@ EXAMPLE = config_dir() / "obstacles_example.yaml"
 WORLD_KEYS = {"solid_walls", "link_radius", "limbs_share_plane", "obstacles"}
 #: Table 2's start A and a goal C on the other side of the example's pipe (m).
 A, C = "0.62,0.6", "0.88,0.32"
-HOLDS = """holds:
-  - {wall: left, y: 0.0, mu: 0.8}
-  - {wall: left, y: 0.8, mu: 0.4}
-  - {wall: left, y: 1.1, mu: 0.8}
-  - {wall: right, y: 0.4, mu: 0.8}
-  - {wall: right, y: 1.1, mu: 0.2}
-  - {wall: right, y: 1.2, mu: 0.4}
-"""
 KNOB = "obstacles:\n  - {name: knob, points: [[0.0, 0.55], [0.12, 0.58], [0.0, 0.62]]}\n"
 
 
