@@ -257,7 +257,7 @@ def box_label(J1: tuple[Interval, Interval], X2: tuple[Interval, Interval],
             # clearance is worth proving only where the walls have not left the box mixed
             prove = np.tile(label[close] == FEASIBLE, 4)
             clear = np.zeros(4 * n, dtype=bool)
-            clear[prove] = geo.hulls_clear_of_triangles(a[prove], b[prove], sc.pieces, r,
+            clear[prove] = geo.hulls_clear_of_pieces(a[prove], b[prove], sc.pieces, r,
                                                         sc.hulls, sc.piece_owner)
             touch = np.zeros(4 * n, dtype=bool)
             near = np.nonzero(~clear)[0]

@@ -2,16 +2,17 @@
 
 Two families, vectorised over many configurations or boxes at once:
 
-* Pointwise (a configuration's joints are points): :func:`segment_distance`,
-  :func:`segment_polygon_distance` (0 where they meet).
+* Pointwise (a configuration's joints are points): :func:`segment_distance` (0 where they
+  meet), :func:`segments_meet`, :func:`point_in_triangle`.
 * Over boxes (a joint ranges over an axis-aligned box, given by its four corners, a fixed
   point by four equal corners): every segment with one end in box A and the other in box B
   lies in the convex hull of A and B.
-  - :func:`hulls_clear_of_triangles` proves a hull farther than ``r`` from every triangle of
-    an obstacle: some axis separates them with a gap > r. The axes tried are the hull's and
-    the triangle's edge normals and the directions between their vertices: for two convex
-    polygons the best separating axis is one of these, so the test is exact up to the hull,
-    and any axis is a valid (sound) lower bound on the distance.
+  - :func:`hulls_clear_of_pieces` proves a hull farther than ``r`` from every convex piece
+    of an obstacle (a triangle, or a convex obstacle whole): some axis separates them with
+    a gap > r. The axes tried are the hull's and the piece's edge normals and (r > 0) the
+    directions between their vertices: for two convex polygons the best separating axis is
+    one of these, so the test is exact up to the hull, and any axis is a valid (sound) lower
+    bound on the distance.
   - :func:`hulls_clear` does the same for two hulls (two links of different limbs).
   - :func:`always_crosses_chords` proves that every such segment crosses a chord of the
     obstacle (a triangle edge, inside the polygon): the boxes lie strictly on opposite sides
@@ -97,20 +98,6 @@ def point_in_triangle(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
         pos = (c >= 0) if pos is None else pos & (c >= 0)
         neg = (c <= 0) if neg is None else neg & (c <= 0)
     return pos | neg
-
-
-def points_in_triangles(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    """Whether points ``p`` (..., 2) lie in (or on) triangles (T, 3, 2): shape (..., T)."""
-    return point_in_triangle(p[..., None, :], tris)
-
-
-def segment_polygon_distance(p: np.ndarray, q: np.ndarray, tris: np.ndarray,
-                             edges: np.ndarray) -> np.ndarray:
-    """Distance (m) from segments [p, q] (..., 2) to a polygon given by its triangles
-    (T, 3, 2) and boundary edges (E, 2, 2): 0 where the segment touches or enters it."""
-    inside = points_in_triangles(p, tris).any(axis=-1)
-    d = segment_distance(p[..., None, :], q[..., None, :], edges[:, 0], edges[:, 1])
-    return np.where(inside, 0.0, d.min(axis=-1))
 
 
 # --------------------------------------------------------------------------- boxes
@@ -217,7 +204,7 @@ def boxes_near(a: np.ndarray, b: np.ndarray, gap: float) -> np.ndarray:
             & (a[..., 1] <= b[..., 3] + gap + EPS) & (b[..., 1] <= a[..., 3] + gap + EPS))
 
 
-def hulls_clear_of_triangles(A: np.ndarray, B: np.ndarray, tris: np.ndarray, r: float,
+def hulls_clear_of_pieces(A: np.ndarray, B: np.ndarray, tris: np.ndarray, r: float,
                              hulls: np.ndarray | None = None,
                              owner: np.ndarray | None = None) -> np.ndarray:
     """Whether the hull of corner sets A, B (M, k, 2) stays farther than ``r`` (m) from every
